@@ -1,0 +1,183 @@
+"""The gradient flow of a quality function over the surface (paper Algorithms 1-2).
+
+The contacts move in 3-D along the negative Riemannian gradient of the loss (the gradient in the
+surface's own metric, see :func:`graspplan.surfaces.riemannian_gradient`) and are retracted onto
+the surface after every step. Step sizes come from the Barzilai-Borwein rule and are cut back
+until the Armijo condition holds, so the loss decreases monotonically: the flow is a descent
+method whatever the step rule proposes. Inner solves that fail at a trial point reject that trial
+point; a failure at the current point ends the flow with ``StopReason.FAILED``.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import SolverError, SurfaceError
+from .problem import Problem
+from .quality.base import Evaluation
+from .surfaces import SurfaceSample
+from .tolerances import DEFAULT, Tolerances
+
+
+class StopReason(str, enum.Enum):
+    """Why a flow stopped (machine-readable; ``converged`` tells which count as convergence)."""
+
+    GRADIENT = "gradient_tolerance"  # |grad| * size <= tolerance * max(1, |value|)
+    VALUE = "value_tolerance"  # |value change| <= tolerance * max(1, |value|)
+    TARGET = "target_reached"  # a phase-one flow reached its target
+    MAX_ITERATIONS = "max_iterations"
+    LINE_SEARCH = "line_search_failed"  # no step decreased the loss
+    FAILED = "inner_solve_failed"  # the quality function could not be evaluated at the start
+
+    @property
+    def converged(self) -> bool:
+        return self in (StopReason.GRADIENT, StopReason.VALUE, StopReason.TARGET)
+
+
+@dataclass(frozen=True)
+class FlowSettings:
+    """How long and how precisely to flow.
+
+    Attributes
+    ----------
+    max_iterations : int
+    tolerance : float
+        Relative tolerance of both stopping tests (gradient and value change).
+    max_step : float
+        Largest displacement of one contact in one step, as a fraction of the object's size.
+    tolerances : Tolerances
+    """
+
+    max_iterations: int = 500
+    tolerance: float = 1e-9
+    max_step: float = 0.25
+    tolerances: Tolerances = DEFAULT
+
+
+@dataclass(frozen=True, eq=False)
+class FlowResult:
+    """End point of one flow.
+
+    Attributes
+    ----------
+    sample : SurfaceSample
+        Final contacts.
+    evaluation : Evaluation
+        Quality at the final contacts (its own sign, not the loss).
+    iterations : int
+        Accepted steps.
+    reason : StopReason
+    message : str
+        For humans (the inner failure, for example).
+    history : dict
+        ``value`` (iterations + 1,), ``points`` (iterations + 1, k, 3) and, where the surface
+        has them, ``coords`` (iterations + 1, k, 2): every accepted iterate, start included.
+    """
+
+    sample: SurfaceSample
+    evaluation: Evaluation | None
+    iterations: int
+    reason: StopReason
+    message: str = ""
+    history: dict = field(default_factory=dict)
+
+    @property
+    def converged(self) -> bool:
+        return self.reason.converged
+
+
+def _try_loss(problem: Problem, sample: SurfaceSample):
+    try:
+        loss, gradient, evaluation = problem.loss(sample)
+    except (SolverError, SurfaceError) as error:
+        return None, None, None, str(error)
+    if not np.isfinite(loss) or gradient is None:
+        return None, None, evaluation, evaluation.reason or "value is not finite"
+    return loss, gradient, evaluation, ""
+
+
+def gradient_flow(
+    problem: Problem,
+    start: SurfaceSample,
+    settings: FlowSettings = FlowSettings(),
+    target: float | None = None,
+    record: bool = True,
+) -> FlowResult:
+    """Follow the negative gradient of ``problem.loss`` from ``start``.
+
+    Parameters
+    ----------
+    problem : Problem
+    start : SurfaceSample
+    settings : FlowSettings
+    target : float, optional
+        Stop as soon as the quality value (not the loss) reaches ``target`` in the direction
+        of improvement (phase one: into force closure).
+    record : bool
+        Keep the history of accepted iterates.
+    """
+    surface = problem.surface
+    size = surface.size
+    sign = problem.quality.loss_sign()
+    tol = settings.tolerance
+    loss, gradient, evaluation, message = _try_loss(problem, start)
+    values, points = [], []
+
+    def remember(sample, value):
+        if record:
+            values.append(value)
+            points.append(sample.points)
+
+    def finish(sample, evaluation, iterations, reason, message=""):
+        history = {}
+        if record:
+            history = {"value": np.array(values), "points": np.array(points)}
+            if surface.has_coords:
+                k = sample.count
+                history["coords"] = surface.coords_of(history["points"].reshape(-1, 3)).reshape(-1, k, 2)
+        return FlowResult(sample, evaluation, iterations, reason, message, history)
+
+    if loss is None:
+        return finish(start, evaluation, 0, StopReason.FAILED, message)
+    sample = start
+    remember(sample, sign * loss)
+    step = None
+    max_move = settings.max_step * size
+    for iteration in range(settings.max_iterations):
+        if target is not None and sign * (evaluation.value - target) <= 0:
+            return finish(sample, evaluation, iteration, StopReason.TARGET)
+        norms = np.linalg.norm(gradient, axis=1)
+        gnorm2 = float(np.sum(norms**2))
+        if np.sqrt(gnorm2) * size <= tol * max(1.0, abs(loss)):
+            return finish(sample, evaluation, iteration, StopReason.GRADIENT)
+        largest = float(norms.max())
+        if step is None:
+            step = 0.1 * size / largest
+        step = min(step, max_move / largest)
+        accepted = None
+        for _ in range(60):
+            trial = surface.step(sample, -step * gradient)
+            new_loss, new_gradient, new_evaluation, _ = _try_loss(problem, trial)
+            if new_loss is not None and new_loss <= loss - settings.tolerances.armijo * step * gnorm2:
+                accepted = (trial, new_loss, new_gradient, new_evaluation)
+                break
+            step *= settings.tolerances.line_search_shrink
+            if step * largest < 1e-15 * size:
+                break
+        if accepted is None:
+            return finish(sample, evaluation, iteration, StopReason.LINE_SEARCH)
+        trial, new_loss, new_gradient, new_evaluation = accepted
+        # Barzilai-Borwein step for the next iteration (vector transport by re-projection)
+        s = trial.points - sample.points
+        y = new_gradient - gradient
+        sy = float(np.sum(s * y))
+        step = float(np.sum(s * s)) / sy if sy > 0 else 2.0 * step
+        change = loss - new_loss
+        sample, loss, gradient, evaluation = trial, new_loss, new_gradient, new_evaluation
+        remember(sample, sign * loss)
+        if change <= tol * max(1.0, abs(loss)):
+            return finish(sample, evaluation, iteration + 1, StopReason.VALUE)
+    return finish(sample, evaluation, settings.max_iterations, StopReason.MAX_ITERATIONS)

@@ -1,0 +1,148 @@
+"""A problem binds a surface to a quality function and a contact template (pymanopt's Problem).
+
+It is the only place where the job spec meets the surfaces and the quality functions: it builds
+both from the spec, resolves the torque scale, and turns surface samples into contact sets.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import quality as quality_registry
+from .contacts import ContactModel, ContactSet
+from .errors import SpecError, SurfaceError
+from .quality.base import Evaluation, QualityFunction
+from .spec import Job
+from .surfaces import Ellipsoid, Sphere, Superquadric, Surface, SurfaceSample, riemannian_gradient
+
+
+def build_surface(job: Job, file: str = "<job>", base_dir: Path | None = None) -> Surface:
+    """The surface of ``job.object``; a surface that cannot be built is a SpecError on ``object``."""
+    spec = job.object
+    kind = spec.kind
+    try:
+        if kind == "sphere":
+            return Sphere(spec.sphere.radius)
+        if kind == "ellipsoid":
+            return Ellipsoid(spec.ellipsoid.radii)
+        if kind == "superquadric":
+            return Superquadric(spec.superquadric.radii, spec.superquadric.exponents)
+    except SurfaceError as error:
+        raise SpecError(file, f"object.{kind}", str(error)) from None
+    raise SpecError(file, "object", f"unknown surface kind {kind}")  # pragma: no cover
+
+
+@dataclass(frozen=True)
+class ContactTemplate:
+    """Everything about the contacts but where they are."""
+
+    models: tuple
+    mu: np.ndarray
+    torsion_mu: np.ndarray
+    torque_scale: float
+    groups: tuple  # contacts with equal group ids are identical fingers (may be permuted)
+
+    @classmethod
+    def from_job(cls, job: Job, surface: Surface) -> "ContactTemplate":
+        spec = job.contacts
+        k = spec.count
+        scale = surface.size if job.torque_scale == "auto" else float(job.torque_scale)
+        return cls(
+            models=(ContactModel(spec.model),) * k,
+            mu=np.full(k, spec.mu or 0.0),
+            torsion_mu=np.full(k, spec.torsion_mu or 0.0),
+            torque_scale=scale,
+            groups=(0,) * k,
+        )
+
+    @property
+    def count(self) -> int:
+        return len(self.models)
+
+    def contacts(self, points, normals, center=None) -> ContactSet:
+        """A ContactSet with points taken about ``center`` (the centre of mass).
+
+        Points and normals are trusted (they come from a surface: finite, unit normals)."""
+        points = np.asarray(points, dtype=float)
+        if center is not None:
+            points = points - center
+        return ContactSet.trusted(points, normals, self.models, self.mu, self.torsion_mu, self.torque_scale)
+
+
+class Problem:
+    """A quality function on contacts constrained to a surface.
+
+    ``loss`` is the value to minimise: the quality itself, or its negative for functions to
+    maximise. The Riemannian gradient of the loss is a (k, 3) array of tangent vectors.
+    """
+
+    def __init__(self, surface: Surface, quality: QualityFunction, template: ContactTemplate):
+        self.surface = surface
+        self.quality = quality
+        self.template = template
+
+    def contacts(self, sample: SurfaceSample) -> ContactSet:
+        return self.template.contacts(sample.points, sample.normals, self.surface.center_of_mass)
+
+    def evaluate(self, sample: SurfaceSample, gradient: bool = True) -> Evaluation:
+        return self.quality.evaluate(self.contacts(sample), gradient=gradient)
+
+    def loss(self, sample: SurfaceSample, gradient: bool = True):
+        """``(loss, tangent gradient or None, evaluation)``."""
+        evaluation = self.evaluate(sample, gradient)
+        sign = self.quality.loss_sign()
+        if not gradient or evaluation.grad_points is None:
+            return sign * evaluation.value, None, evaluation
+        tangent = riemannian_gradient(sample, sign * evaluation.grad_points, sign * evaluation.grad_normals)
+        return sign * evaluation.value, tangent, evaluation
+
+
+def check_job(job: Job, surface: Surface, file: str = "<job>") -> None:
+    """Cross-field checks the section models cannot make alone (quality name, initial)."""
+    available = quality_registry.names()
+    if job.quality not in available:
+        raise SpecError(file, "quality", f"unknown quality function {job.quality!r} (one of: {', '.join(available)})")
+    quality = quality_registry.get(job.quality)
+    template = ContactTemplate.from_job(job, surface)
+    reason = quality.applicable(template.models)
+    if reason:
+        raise SpecError(file, "quality", reason)
+    initial = job.search.initial
+    if initial is not None:
+        if len(initial) != job.contacts.count:
+            raise SpecError(
+                file, "search.initial", f"needs one entry per contact ({job.contacts.count}), got {len(initial)}"
+            )
+        for i, entry in enumerate(initial):
+            wanted = (2,) if surface.has_coords else (3,)
+            if len(entry) not in wanted + (3,):
+                what = "[u, v] surface coordinates or an [x, y, z] point" if surface.has_coords else "an [x, y, z] point"
+                raise SpecError(file, f"search.initial[{i}]", f"must be {what}, got {len(entry)} numbers")
+
+
+def initial_sample(job: Job, surface: Surface) -> SurfaceSample | None:
+    """The job's ``initial`` start on the surface (coordinates, or points projected onto it)."""
+    initial = job.search.initial
+    if initial is None:
+        return None
+    entries = [list(e) for e in initial]
+    if all(len(e) == 2 for e in entries):
+        return surface.at_coords(np.array(entries))
+    points = []
+    for entry in entries:
+        if len(entry) == 3:
+            points.append(entry)
+        else:
+            points.append(surface.at_coords(np.array([entry])).points[0])
+    return surface.project(np.array(points))
+
+
+def build_problem(job: Job, file: str = "<job>", base_dir: Path | None = None) -> Problem:
+    """Surface, quality function and contacts of a validated job."""
+    surface = build_surface(job, file, base_dir)
+    check_job(job, surface, file)
+    template = ContactTemplate.from_job(job, surface)
+    return Problem(surface, quality_registry.get(job.quality), template)

@@ -1,0 +1,127 @@
+"""The interface of quality functions and metrics, and their explicit registry.
+
+A quality function sees only a :class:`~graspplan.contacts.ContactSet` (points, outward normals,
+contact models, torque scale), never a surface. One call returns the value and, on request, the
+gradient with respect to the points and the outward normals, sharing the inner solve.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..contacts import ContactModel, ContactSet
+
+
+class Sense(str, enum.Enum):
+    MAXIMISE = "maximise"
+    MINIMISE = "minimise"
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """Value (and gradient) of a quality function at a contact set.
+
+    Attributes
+    ----------
+    value : float
+        The function's value; may be ``+inf`` (g3 outside force closure, see ``feasible``).
+    grad_points, grad_normals : (k, 3) float or None
+        Gradient with respect to points and outward normals (None when not asked for, or where
+        the function is not differentiable: outside its domain).
+    feasible : bool
+        False when the contacts are outside the function's domain (not force closure for the
+        functions defined on force-closure grasps only). The value is then ``inf`` or a bound.
+    reason : str
+        Why the value is not finite, for the result file (``""`` otherwise).
+    details : dict
+        Inner optima worth reporting (worst direction, forces), JSON-ready.
+    """
+
+    value: float
+    grad_points: np.ndarray | None = None
+    grad_normals: np.ndarray | None = None
+    feasible: bool = True
+    reason: str = ""
+    details: dict = field(default_factory=dict)
+
+
+class QualityFunction:
+    """Base class: subclasses set ``name``, ``sense`` and implement ``evaluate``.
+
+    Attributes
+    ----------
+    name : str
+        Registry name (CONTRACT.md).
+    sense : Sense
+    models : frozenset of ContactModel
+        Contact models the function is defined for.
+    counts : tuple (low, high) or None
+        Allowed number of contacts (inclusive); None for any.
+    needs_force_closure : bool
+        True when the function is only meaningful on force-closure grasps: the flow first runs
+        the phase-one objective (``fc_margin``) from a start outside force closure.
+    """
+
+    name: str = ""
+    sense: Sense = Sense.MINIMISE
+    models: frozenset = frozenset(ContactModel)
+    counts: tuple | None = None
+    needs_force_closure: bool = False
+
+    def applicable(self, models) -> str:
+        """``""`` when the function applies to contacts of these models (one per contact), else
+        the reason it does not."""
+        models = tuple(ContactModel(m) for m in models)
+        bad = sorted({m.value for m in models} - {m.value for m in self.models})
+        if bad:
+            return f"{self.name} is not defined for {', '.join(bad)} contacts"
+        if self.counts is not None:
+            low, high = self.counts
+            if not low <= len(models) <= high:
+                wanted = str(low) if low == high else f"{low} to {high}"
+                return f"{self.name} needs {wanted} contacts, got {len(models)}"
+        return ""
+
+    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+        raise NotImplementedError
+
+    def loss_sign(self) -> float:
+        """+1 for functions to minimise, -1 for functions to maximise."""
+        return 1.0 if self.sense is Sense.MINIMISE else -1.0
+
+
+_REGISTRY: dict[str, type] = {}
+
+
+def register(cls):
+    """Class decorator adding a quality function to the explicit registry by its ``name``."""
+    if not cls.name or cls.name in _REGISTRY:
+        raise ValueError(f"bad or duplicate quality name {cls.name!r}")
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def names() -> list[str]:
+    """Every registered quality function and metric name, in registration order."""
+    _load()
+    return list(_REGISTRY)
+
+
+def get(name: str, **options) -> QualityFunction:
+    """The quality function registered as ``name`` (``KeyError`` for an unknown name)."""
+    _load()
+    return _REGISTRY[name](**options)
+
+
+# Modules whose import registers functions, in the order their names are listed.
+_MODULES = ("simplified", "classical")
+
+
+def _load():
+    import importlib
+
+    for module in _MODULES:
+        importlib.import_module(f"{__package__}.{module}")

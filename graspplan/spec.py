@@ -1,0 +1,218 @@
+"""Job specs: YAML read with ``yaml.safe_load`` into frozen dataclasses, validated strictly.
+
+Every section is a frozen pydantic dataclass with ``extra="forbid"`` and strict types, so an
+unknown key, a wrong type or an out-of-range value is a :class:`~graspplan.errors.SpecError`
+naming the file and the dotted key path (``search.starts``). The shape is CONTRACT.md's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Annotated, Any, Literal, Optional, Union
+
+import yaml
+from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+from pydantic.dataclasses import dataclass
+
+from .errors import SpecError
+
+_CONFIG = ConfigDict(extra="forbid")
+
+Int = Annotated[int, Field(strict=True)]
+PositiveInt = Annotated[int, Field(strict=True, ge=1)]
+NonNegativeInt = Annotated[int, Field(strict=True, ge=0)]
+Float = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
+Bool = Annotated[bool, Field(strict=True)]
+Vector3 = tuple[Float, Float, Float]
+PositiveVector3 = tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+
+
+def _torque_scale(value: Any):
+    if value == "auto":
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError("must be a positive length or 'auto'")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"must be a positive length or 'auto' (got {value})")
+    return float(value)
+
+
+TorqueScale = Annotated[Union[float, str], BeforeValidator(_torque_scale)]
+
+
+# -- object ------------------------------------------------------------------------------------
+@dataclass(frozen=True, config=_CONFIG)
+class SphereSpec:
+    radius: PositiveFloat
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class EllipsoidSpec:
+    radii: PositiveVector3
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class SuperquadricSpec:
+    radii: PositiveVector3
+    exponents: tuple[
+        Annotated[float, Field(strict=True, ge=0.05, le=1.0)],
+        Annotated[float, Field(strict=True, ge=0.05, le=1.0)],
+    ]
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class ObjectSpec:
+    """Exactly one surface."""
+
+    sphere: Optional[SphereSpec] = None
+    ellipsoid: Optional[EllipsoidSpec] = None
+    superquadric: Optional[SuperquadricSpec] = None
+
+    @model_validator(mode="after")
+    def _exactly_one(self):
+        given = [name for name, value in asdict(self).items() if value is not None]
+        if len(given) != 1:
+            kinds = ", ".join(self.__dataclass_fields__)
+            found = ", ".join(given) if given else "none"
+            raise ValueError(f"exactly one surface is needed ({kinds}); found {found}")
+        return self
+
+    @property
+    def kind(self) -> str:
+        return next(name for name, value in asdict(self).items() if value is not None)
+
+
+# -- contacts ----------------------------------------------------------------------------------
+@dataclass(frozen=True, config=_CONFIG)
+class ContactsSpec:
+    count: PositiveInt
+    model: Literal["fpc", "pcwf", "sfce"]
+    mu: Optional[PositiveFloat] = None
+    torsion_mu: Optional[PositiveFloat] = None
+
+    @model_validator(mode="after")
+    def _friction(self):
+        if self.model in ("pcwf", "sfce") and self.mu is None:
+            raise ValueError(f"mu is required for {self.model} contacts")
+        if self.model == "fpc" and self.mu is not None:
+            raise ValueError("mu is not used by fpc (frictionless) contacts")
+        if self.model == "sfce" and self.torsion_mu is None:
+            raise ValueError("torsion_mu is required for sfce contacts")
+        if self.model != "sfce" and self.torsion_mu is not None:
+            raise ValueError(f"torsion_mu is only used by sfce contacts, not {self.model}")
+        return self
+
+
+# -- search and output -------------------------------------------------------------------------
+@dataclass(frozen=True, config=_CONFIG)
+class SearchSpec:
+    starts: PositiveInt = 16
+    seed: NonNegativeInt = 0
+    initial: Optional[tuple[tuple[Float, ...], ...]] = None
+    max_iterations: PositiveInt = 500
+    tolerance: PositiveFloat = 1e-9
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class OutputSpec:
+    keep: PositiveInt = 5
+    history: Bool = False
+
+
+# -- the job -----------------------------------------------------------------------------------
+@dataclass(frozen=True, config=_CONFIG)
+class Job:
+    """A whole job, as understood (defaults filled in)."""
+
+    object: ObjectSpec
+    contacts: ContactsSpec
+    quality: str
+    name: Optional[str] = None
+    torque_scale: TorqueScale = "auto"
+    search: SearchSpec = SearchSpec()
+    output: OutputSpec = OutputSpec()
+
+
+_JOB = TypeAdapter(Job)
+
+
+def job_to_dict(job: Job) -> dict:
+    """The job as plain data, keys in declaration order, unset optional sections dropped."""
+    return _drop_none(asdict(job))
+
+
+def _drop_none(value):
+    if isinstance(value, dict):
+        return {k: _drop_none(v) for k, v in value.items() if v is not None}
+    if isinstance(value, (list, tuple)):
+        return [_drop_none(v) for v in value]
+    return value
+
+
+def key_path(loc) -> str:
+    """Dotted key path from a pydantic error location: ``search.initial[1]``."""
+    path = ""
+    for part in loc:
+        if isinstance(part, int):
+            path += f"[{part}]"
+        elif isinstance(part, str) and (part.startswith("function-") or "[" in part):
+            continue  # a validator or union branch, not a key
+        else:
+            path += ("." if path else "") + part
+    return path
+
+
+def spec_error(file, error: ValidationError) -> SpecError:
+    """The first pydantic error as a one-line SpecError naming the key path."""
+    first = error.errors()[0]
+    path = key_path(first["loc"])
+    kind = first["type"]
+    if kind in ("unexpected_keyword_argument", "extra_forbidden"):
+        return SpecError(file, path, "unknown key")
+    if kind == "missing_argument" or kind == "missing":
+        return SpecError(file, path, "required key is missing")
+    message = first["msg"]
+    if message.startswith("Value error, "):
+        message = message[len("Value error, ") :]
+    given = first.get("input")
+    if kind not in ("value_error",) and not isinstance(given, (dict, list, tuple)):
+        message += f" (got {given!r})"
+    return SpecError(file, path, message)
+
+
+def parse_job(data: Any, file: str = "<job>") -> Job:
+    """Validate a job given as plain data (the result of ``yaml.safe_load``)."""
+    if not isinstance(data, dict):
+        raise SpecError(file, "", "a job must be a mapping of keys to values")
+    try:
+        job = _JOB.validate_python(data)
+    except ValidationError as error:
+        raise spec_error(file, error) from None
+    if job.name is None:
+        job = replace(job, name=Path(file).stem)
+    return job
+
+
+def load_yaml(path) -> Any:
+    """Read a YAML file with ``safe_load``; a missing or unreadable file is a SpecError."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise SpecError(path, "", "file not found") from None
+    except OSError as error:
+        raise SpecError(path, "", f"cannot read: {error.strerror}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise SpecError(path, "", f"not valid YAML{where}") from None
+
+
+def load_job(path) -> Job:
+    """Load and validate a job file."""
+    return parse_job(load_yaml(path), str(path))
