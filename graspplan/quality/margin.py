@@ -1,0 +1,261 @@
+"""The signed force-closure margin ``fc_margin`` (MATH.md section 3), an SOCP solved with Clarabel.
+
+    m = max t   s.t.   G x = 0,   xi^T x = 1,   x_i - t xi_i in FC_i   (i = 1..k)
+
+``xi^T x`` is the total normal force (``xi_i = nu_i`` for PCWF, ``(nu_i, 0)`` for SFCE, 1 for FPC),
+so ``m`` is the largest uniform shift along the cone axes that an internal force with unit total
+normal force can afford. ``m > 0`` means an internal force strictly inside every cone exists; with
+``rank G = 6`` that is force closure (Murray, Li and Sastry, Prop. 5.2). ``m`` is at most ``1 / k``;
+it is ``-inf`` only when no internal force has a nonzero total normal force (``xi`` in the row space
+of G, for example a single contact). The value is continuous in the contacts wherever it is finite.
+
+Gradient (envelope theorem). With the Clarabel multipliers ``z`` of ``A (x, t) + s = b`` the value
+``-m`` has derivative ``z^T (dA (x, t) - db)`` at the optimum. Written contact by contact, with
+``y_i = x_i - t xi_i``, ``c_i`` the cone multiplier mapped back to force space (in ``FC_i*``),
+``z_G`` the multiplier of ``G x = 0`` and ``z_1`` that of ``xi^T x = 1``:
+
+    dm = -z_G^T dG x - (z_1 x + t c)^T dxi + sum_i ((c_i x y_i) x nu_i) . dnu_i
+
+The last term is the rotation of cone i with its axis (the cone depends on ``nu_i`` only through
+a rotation): rotating by ``omega`` changes ``c_i . y_i`` by ``omega . (c_i x y_i)``, and a change
+``dnu`` is the rotation ``omega = nu x dnu``. No tangent frame enters the gradient.
+
+Only this module imports ``clarabel``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse
+
+from ..contacts import ContactModel, ContactSet, cone_axis, grasp_map, grasp_map_adjoint
+from ..errors import SolverError
+from ..tolerances import DEFAULT, Tolerances
+from ..vectors import cross
+from .base import Evaluation, QualityFunction, Sense, register
+
+
+class MarginStatus:
+    """graspplan's own names for the outcome of the margin SOCP."""
+
+    SOLVED = "solved"  # Clarabel: Solved
+    INACCURATE = "solved_inaccurate"  # Clarabel: AlmostSolved (an error in strict mode)
+    NO_INTERNAL_FORCE = "no_internal_force"  # PrimalInfeasible: margin = -inf
+
+
+_SOLVED = {"Solved": MarginStatus.SOLVED, "AlmostSolved": MarginStatus.INACCURATE}
+_INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
+
+
+@dataclass(frozen=True, eq=False)
+class MarginSolution:
+    """Optimum of the margin SOCP with its multipliers.
+
+    Attributes
+    ----------
+    value : float
+        The margin m (``-inf`` when status is ``no_internal_force``).
+    status : str
+        One of :class:`MarginStatus`.
+    force : (n,) float
+        The internal force x (``G x = 0`` to solver accuracy, unit total normal force); strictly
+        inside every cone when ``value > 0``. Zeros when there is no internal force.
+    wrench_multiplier : (6,) float
+        ``z_G``, the multiplier of ``G x = 0``. Its negative is a wrench direction the grasp cannot
+        resist when ``value <= 0`` (the Farkas certificate); for ``no_internal_force`` it is the
+        infeasibility certificate's wrench part.
+    normal_multiplier : float
+        ``z_1``, the multiplier of ``xi^T x = 1`` (equals m at the optimum).
+    cone_multiplier : (n,) float
+        ``c``, stacked like x, each block in the dual cone ``FC_i*``.
+    sigma_min, sigma_max : float
+        Smallest and largest singular values of G (rank 6 when ``sigma_min > rank * sigma_max``,
+        ``rank`` the relative tolerance of :class:`~graspplan.tolerances.Tolerances`).
+    iterations : int
+    """
+
+    value: float
+    status: str
+    force: np.ndarray
+    wrench_multiplier: np.ndarray
+    normal_multiplier: float
+    cone_multiplier: np.ndarray
+    sigma_min: float
+    sigma_max: float
+    iterations: int
+    rank_tolerance: float = DEFAULT.rank
+
+    @property
+    def full_rank(self) -> bool:
+        return bool(self.sigma_min > self.rank_tolerance * self.sigma_max)
+
+    @property
+    def force_closure(self) -> bool:
+        return bool(self.value > 0 and self.full_rank)
+
+
+def tangent_frames(nu: np.ndarray) -> np.ndarray:
+    """Two orthonormal tangent vectors per unit vector, (k, 2, 3)."""
+    helper = np.where(np.abs(nu[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    first = helper - np.sum(helper * nu, axis=1, keepdims=True) * nu
+    first /= np.linalg.norm(first, axis=1, keepdims=True)
+    second = cross(nu, first)
+    return np.stack([first, second], axis=1)
+
+
+def _cone_maps(contacts: ContactSet):
+    """Per contact the matrix M_i with ``FC_i = { y : M_i y in K_i }`` (K_i the standard cone)."""
+    nu = contacts.inward
+    frames = tangent_frames(nu)
+    maps = []
+    for i, model in enumerate(contacts.models):
+        if model is ContactModel.FPC:
+            maps.append(np.ones((1, 1)))
+            continue
+        size = model.size
+        M = np.zeros((size, size))
+        M[0, :3] = nu[i]
+        M[1:3, :3] = frames[i] / contacts.mu[i]
+        if model is ContactModel.SFCE:
+            M[3, 3] = 1.0 / contacts.torsion_mu[i]
+        maps.append(M)
+    return maps
+
+
+def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT) -> MarginSolution:
+    """Solve the margin SOCP with Clarabel and map its status to graspplan's.
+
+    Raises
+    ------
+    SolverError
+        When Clarabel does not solve the problem (iteration limit, numerical trouble, an
+        unexpected unboundedness) or, in strict mode, solves it only inaccurately.
+    """
+    import clarabel
+
+    G = grasp_map(contacts)
+    xi = cone_axis(contacts)
+    n = G.shape[1]
+    offsets = contacts.offsets
+    maps = _cone_maps(contacts)
+    rows = 7 + n
+    A = np.zeros((rows, n + 1))
+    b = np.zeros(rows)
+    A[:6, :n] = G
+    A[6, :n] = xi
+    b[6] = 1.0
+    cones = [clarabel.ZeroConeT(7)]
+    row = 7
+    for i, model in enumerate(contacts.models):
+        j, size = offsets[i], model.size
+        M = maps[i]
+        # s = M (x_i - t xi_i) in K_i, i.e. A rows = -M [I, -xi_i]
+        A[row : row + size, j : j + size] = -M
+        A[row : row + size, n] = M @ xi[j : j + size]
+        cones.append(clarabel.NonnegativeConeT(1) if model is ContactModel.FPC else clarabel.SecondOrderConeT(size))
+        row += size
+    q = np.zeros(n + 1)
+    q[n] = -1.0
+    P = scipy.sparse.csc_matrix((n + 1, n + 1))
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solver = clarabel.DefaultSolver(P, q, scipy.sparse.csc_matrix(A), b, cones, settings)
+    solution = solver.solve()
+    status = str(solution.status)
+    singular = np.linalg.svd(G, compute_uv=False)
+    sigma_min = float(singular[-1]) if n >= 6 else 0.0
+    sigma_max = float(singular[0])
+    z = np.asarray(solution.z, dtype=float)
+    if status in _INFEASIBLE:
+        return MarginSolution(
+            value=-np.inf,
+            status=MarginStatus.NO_INTERNAL_FORCE,
+            force=np.zeros(n),
+            wrench_multiplier=z[:6],
+            normal_multiplier=float(z[6]),
+            cone_multiplier=_cone_multiplier(contacts, maps, z),
+            sigma_min=sigma_min,
+            iterations=int(solution.iterations),
+        )
+    mapped = _SOLVED.get(status)
+    if mapped is None or (mapped == MarginStatus.INACCURATE and tolerances.strict):
+        raise SolverError(f"fc_margin: Clarabel stopped with status {status}")
+    solution_x = np.asarray(solution.x, dtype=float)
+    return MarginSolution(
+        value=float(solution_x[n]),
+        status=mapped,
+        force=solution_x[:n],
+        wrench_multiplier=z[:6],
+        normal_multiplier=float(z[6]),
+        cone_multiplier=_cone_multiplier(contacts, maps, z),
+        sigma_min=sigma_min,
+        sigma_max=sigma_max,
+        iterations=int(solution.iterations),
+        rank_tolerance=tolerances.rank,
+    )
+
+
+def _cone_multiplier(contacts: ContactSet, maps, z: np.ndarray) -> np.ndarray:
+    """``c_i = M_i^T z_i``: the cone multipliers in force space (each in FC_i*)."""
+    offsets = contacts.offsets
+    c = np.zeros(offsets[-1])
+    row = 7
+    for i, model in enumerate(contacts.models):
+        j, size = offsets[i], model.size
+        c[j : j + size] = maps[i].T @ z[row : row + size]
+        row += size
+    return c
+
+
+def margin_gradient(contacts: ContactSet, solution: MarginSolution):
+    """``(dm/dp, dm/dn)``, each (k, 3), by the envelope theorem (see the module docstring).
+
+    The normal gradient is tangential (its component along each normal is removed: only unit
+    normals are meaningful)."""
+    x, t = solution.force, solution.value
+    xi = cone_axis(contacts)
+    c = solution.cone_multiplier
+    C = -np.outer(solution.wrench_multiplier, x)
+    c_xi = -(solution.normal_multiplier * x + t * c)
+    grad_p, grad_n = grasp_map_adjoint(contacts, C, c_xi)
+    nu = contacts.inward
+    offsets = contacts.offsets
+    for i, model in enumerate(contacts.models):
+        if model is ContactModel.FPC:
+            continue
+        j = offsets[i]
+        y = x[j : j + 3] - t * xi[j : j + 3]
+        rotation = cross(cross(c[j : j + 3], y), nu[i])
+        grad_n[i] -= rotation  # d/dn = -d/dnu
+    normals = contacts.normals
+    grad_n = grad_n - np.sum(grad_n * normals, axis=1, keepdims=True) * normals
+    return grad_p, grad_n
+
+
+@register
+class ForceClosureMargin(QualityFunction):
+    """``fc_margin``: the signed force-closure margin (maximise). Force closure is ``m > 0`` with
+    ``rank G = 6`` (``details["force_closure"]``)."""
+
+    name = "fc_margin"
+    sense = Sense.MAXIMISE
+
+    def __init__(self, tolerances: Tolerances = DEFAULT):
+        self.tolerances = tolerances
+
+    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+        solution = solve_margin(contacts, self.tolerances)
+        details = {
+            "force_closure": solution.force_closure,
+            "status": solution.status,
+            "sigma_min": solution.sigma_min,
+        }
+        if solution.status == MarginStatus.NO_INTERNAL_FORCE:
+            reason = "no internal force with a positive total normal force (xi lies in the row space of G)"
+            return Evaluation(-np.inf, feasible=False, reason=reason, details=details)
+        if not gradient:
+            return Evaluation(solution.value, details=details)
+        grad_p, grad_n = margin_gradient(contacts, solution)
+        return Evaluation(solution.value, grad_p, grad_n, details=details)
