@@ -42,11 +42,10 @@ class MarginStatus:
 
     SOLVED = "solved"  # Clarabel: Solved
     INACCURATE = "solved_inaccurate"  # Clarabel: AlmostSolved (an error in strict mode)
-    NO_INTERNAL_FORCE = "no_internal_force"  # PrimalInfeasible: margin = -inf
+    NO_INTERNAL_FORCE = "no_internal_force"  # xi orthogonal to null(G), found before solving: -inf
 
 
 _SOLVED = {"Solved": MarginStatus.SOLVED, "AlmostSolved": MarginStatus.INACCURATE}
-_INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,27 +126,54 @@ def _cone_maps(contacts: ContactSet):
 def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT) -> MarginSolution:
     """Solve the margin SOCP with Clarabel and map its status to graspplan's.
 
+    The equilibrium rows are ``G x = 0`` when G has rank 6 and ``V_r^T x = 0`` (the orthonormal
+    right singular vectors of its r nonzero singular values) otherwise, so no equality row is
+    redundant (two fingers, few frictionless contacts). (Parametrising x by a null-space basis
+    instead makes the cone rows dense, and Clarabel then fails on some ordinary 7-contact
+    problems.) When ``xi`` is orthogonal to the null space of G no internal force has a positive
+    total normal force: the status is ``no_internal_force``, found by linear algebra with its
+    certificate ``y`` (``G^T y = xi``) before any solve.
+
     Raises
     ------
     SolverError
         When Clarabel does not solve the problem (iteration limit, numerical trouble, an
         unexpected unboundedness) or, in strict mode, solves it only inaccurately.
     """
-    import clarabel
-
     G = grasp_map(contacts)
     xi = cone_axis(contacts)
     n = G.shape[1]
+    U, singular, Vt = np.linalg.svd(G)
+    sigma_max = float(singular[0])
+    sigma_min = float(singular[-1]) if n >= 6 else 0.0
+    rank = int(np.sum(singular > tolerances.rank * sigma_max))
+    N = Vt[rank:].T  # (n, n - rank)
+    common = dict(sigma_min=sigma_min, sigma_max=sigma_max, rank_tolerance=tolerances.rank)
+    if N.shape[1] == 0 or np.linalg.norm(N.T @ xi) <= 1e-12 * np.linalg.norm(xi):
+        y = np.linalg.lstsq(G.T, xi, rcond=None)[0]
+        return MarginSolution(
+            value=-np.inf,
+            status=MarginStatus.NO_INTERNAL_FORCE,
+            force=np.zeros(n),
+            wrench_multiplier=y,
+            normal_multiplier=0.0,
+            cone_multiplier=np.zeros(n),
+            iterations=0,
+            **common,
+        )
+    import clarabel
+
     offsets = contacts.offsets
     maps = _cone_maps(contacts)
-    rows = 7 + n
+    E = G if rank == 6 else Vt[:rank]
+    rows = rank + 1 + n
     A = np.zeros((rows, n + 1))
     b = np.zeros(rows)
-    A[:6, :n] = G
-    A[6, :n] = xi
-    b[6] = 1.0
-    cones = [clarabel.ZeroConeT(7)]
-    row = 7
+    A[:rank, :n] = E
+    A[rank, :n] = xi
+    b[rank] = 1.0
+    cones = [clarabel.ZeroConeT(rank + 1)]
+    row = rank + 1
     for i, model in enumerate(contacts.models):
         j, size = offsets[i], model.size
         M = maps[i]
@@ -161,47 +187,37 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT) -> Marg
     P = scipy.sparse.csc_matrix((n + 1, n + 1))
     settings = clarabel.DefaultSettings()
     settings.verbose = False
+    # tighter than Clarabel's defaults (1e-8): the envelope gradient inherits the solver's accuracy
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
     solver = clarabel.DefaultSolver(P, q, scipy.sparse.csc_matrix(A), b, cones, settings)
     solution = solver.solve()
     status = str(solution.status)
-    singular = np.linalg.svd(G, compute_uv=False)
-    sigma_min = float(singular[-1]) if n >= 6 else 0.0
-    sigma_max = float(singular[0])
-    z = np.asarray(solution.z, dtype=float)
-    if status in _INFEASIBLE:
-        return MarginSolution(
-            value=-np.inf,
-            status=MarginStatus.NO_INTERNAL_FORCE,
-            force=np.zeros(n),
-            wrench_multiplier=z[:6],
-            normal_multiplier=float(z[6]),
-            cone_multiplier=_cone_multiplier(contacts, maps, z),
-            sigma_min=sigma_min,
-            iterations=int(solution.iterations),
-        )
     mapped = _SOLVED.get(status)
     if mapped is None or (mapped == MarginStatus.INACCURATE and tolerances.strict):
         raise SolverError(f"fc_margin: Clarabel stopped with status {status}")
+    z = np.asarray(solution.z, dtype=float)
+    cone_multiplier = _cone_multiplier(contacts, maps, z, rank + 1)
+    normal_multiplier = float(z[rank])
+    # stationarity in x: c = G^T z_G + z_1 xi, with c - z_1 xi orthogonal to null(G)
+    wrench_multiplier = np.linalg.lstsq(G.T, cone_multiplier - normal_multiplier * xi, rcond=None)[0]
     solution_x = np.asarray(solution.x, dtype=float)
     return MarginSolution(
         value=float(solution_x[n]),
         status=mapped,
         force=solution_x[:n],
-        wrench_multiplier=z[:6],
-        normal_multiplier=float(z[6]),
-        cone_multiplier=_cone_multiplier(contacts, maps, z),
-        sigma_min=sigma_min,
-        sigma_max=sigma_max,
+        wrench_multiplier=wrench_multiplier,
+        normal_multiplier=normal_multiplier,
+        cone_multiplier=cone_multiplier,
         iterations=int(solution.iterations),
-        rank_tolerance=tolerances.rank,
+        **common,
     )
 
 
-def _cone_multiplier(contacts: ContactSet, maps, z: np.ndarray) -> np.ndarray:
-    """``c_i = M_i^T z_i``: the cone multipliers in force space (each in FC_i*)."""
+def _cone_multiplier(contacts: ContactSet, maps, z: np.ndarray, row: int) -> np.ndarray:
+    """``c_i = M_i^T z_i``: the cone multipliers in force space (each in FC_i*); the cone rows
+    start at ``row``."""
     offsets = contacts.offsets
     c = np.zeros(offsets[-1])
-    row = 7
     for i, model in enumerate(contacts.models):
         j, size = offsets[i], model.size
         c[j : j + size] = maps[i].T @ z[row : row + size]

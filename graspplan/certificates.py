@@ -1,0 +1,105 @@
+"""Force-closure certificates (MATH.md section 3): checkable evidence for or against force closure.
+
+:func:`certify` solves the margin SOCP once and turns its primal or dual solution into a JSON-ready
+certificate that :mod:`graspplan.verify` re-checks from the contacts alone:
+
+- positive (``kind: force_closure``): the internal force x (per contact, projected exactly onto the
+  null space of G with numpy), each contact's inscribed cone radius, ``|G x|``, ``sigma_min(G)``,
+  the margin of x and the lower bounds on ``epsilon_l1``, ``epsilon_l2``, ``epsilon_linf`` they imply;
+- negative (``kind: not_force_closure``): a unit wrench direction d with ``G_i^T d`` in the polar
+  cone of every FC_i, from the dual of the margin SOCP (Farkas; ``source: margin_dual``), from its
+  infeasibility certificate (``source: no_internal_force``) or, when the margin is positive but G
+  has rank below 6, a null vector of ``G^T`` (``source: rank_deficiency``).
+
+A certificate is only emitted when it passes the same checks ``verify`` runs; force closure is
+reported only when the positive certificate holds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .contacts import ContactSet, grasp_map
+from .errors import SolverError
+from .quality.margin import MarginSolution, MarginStatus, solve_margin
+from .tolerances import DEFAULT, Tolerances
+from .verify import negative_numbers, positive_numbers
+
+
+def _per_contact(contacts: ContactSet, x: np.ndarray) -> list:
+    offsets = contacts.offsets
+    return [[float(v) for v in x[offsets[i] : offsets[i + 1]]] for i in range(contacts.count)]
+
+
+def certify(
+    contacts: ContactSet,
+    margin: MarginSolution | None = None,
+    center_of_mass=None,
+    tolerances: Tolerances = DEFAULT,
+):
+    """Decide force closure with a checkable certificate.
+
+    Parameters
+    ----------
+    contacts : ContactSet
+        Points about the centre of mass.
+    margin : MarginSolution, optional
+        A margin solve already made for these contacts (saves one SOCP).
+    center_of_mass : (3,) float, optional
+        Where the object frame's centre of mass is (recorded so that ``verify`` can rebuild the
+        points about it from the result's object-frame points); default the origin.
+
+    Returns
+    -------
+    force_closure : bool
+    certificate : dict
+        JSON-ready (see the module docstring).
+    """
+    margin = solve_margin(contacts, tolerances) if margin is None else margin
+    frame = {
+        "center_of_mass": [float(v) for v in (np.zeros(3) if center_of_mass is None else center_of_mass)],
+        "torque_scale": float(contacts.torque_scale),
+    }
+    G = grasp_map(contacts)
+    if margin.force_closure:
+        x = margin.force - np.linalg.pinv(G) @ (G @ margin.force)
+        numbers = positive_numbers(contacts, x, tolerances)
+        if numbers["holds"]:
+            certificate = {
+                "kind": "force_closure",
+                **frame,
+                "internal_force": _per_contact(contacts, x),
+                "inscribed_radius": numbers["inscribed_radius"],
+                "residual": numbers["residual"],
+                "sigma_min": numbers["sigma_min"],
+                "margin": numbers["margin"],
+                "epsilon_lower_bounds": numbers["epsilon_lower_bounds"],
+            }
+            return True, certificate
+    multiplier = margin.wrench_multiplier
+    dual = []
+    if np.linalg.norm(multiplier) > 0:
+        source = "no_internal_force" if margin.status == MarginStatus.NO_INTERNAL_FORCE else "margin_dual"
+        dual = [(source, -multiplier / np.linalg.norm(multiplier))]
+    rank = [] if margin.full_rank else [("rank_deficiency", np.linalg.svd(G)[0][:, -1])]
+    # a nonpositive margin has its Farkas direction; a positive one with rank < 6 a null vector;
+    # a positive margin whose certificate failed (too close to the boundary) tries the dual last
+    candidates = dual + rank if margin.value <= 0 else rank + dual
+    failures = []
+    for source, d in candidates:
+        numbers = negative_numbers(contacts, d, source, tolerances)
+        if numbers["holds"]:
+            certificate = {
+                "kind": "not_force_closure",
+                **frame,
+                "source": source,
+                "direction": [float(v) for v in d],
+                "polar_margin": numbers["polar_margin"],
+                "sigma_min": numbers["sigma_min"],
+            }
+            return False, certificate
+        failures.append(f"{source}: {numbers['failure']}")
+    raise SolverError(
+        f"no certificate holds at fc_margin = {margin.value:.3g}, sigma_min = {margin.sigma_min:.3g}"
+        + (f" ({'; '.join(failures)})" if failures else "")
+    )
