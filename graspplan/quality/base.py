@@ -85,7 +85,12 @@ class QualityFunction:
                 return f"{self.name} needs {wanted} contacts, got {len(models)}"
         return ""
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
+        """Value and (when ``gradient``) the gradient at ``contacts``.
+
+        ``bounds=True`` asks functions found by a nonconvex search to certify a bracket
+        ``details["bounds"] = [lower, upper]`` around the value (closed forms ignore it).
+        """
         raise NotImplementedError
 
     def loss_sign(self) -> float:

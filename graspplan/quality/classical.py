@@ -17,7 +17,7 @@ class Distance(QualityFunction):
     sense = Sense.MAXIMISE
     counts = (2, 2)
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         difference = contacts.points[0] - contacts.points[1]
         value = 0.5 * float(difference @ difference)
         if not gradient:
@@ -35,7 +35,7 @@ class TriangleArea(QualityFunction):
     sense = Sense.MAXIMISE
     counts = (3, 3)
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         p = contacts.points
         a, b = p[2] - p[0], p[1] - p[0]
         c = cross(a, b)

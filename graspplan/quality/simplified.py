@@ -21,7 +21,7 @@ class SimplifiedAnalyticCenter(QualityFunction):
     name = "simplified_analytic_center"
     sense = Sense.MINIMISE
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         L = contacts.torque_scale
         nu = -contacts.normals
         wrench = normal_wrench_sum(contacts)
@@ -50,7 +50,7 @@ class SimplifiedMaxTransfer(QualityFunction):
     def __init__(self, rank_tolerance: float = DEFAULT.rank):
         self.rank_tolerance = rank_tolerance
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         G = grasp_map(contacts)
         xi = cone_axis(contacts)
         # y = (G G^T)^+ G xi, the minimum-norm least-squares solution of G^T y = xi
