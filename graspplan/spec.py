@@ -140,8 +140,9 @@ _JOB = TypeAdapter(Job)
 
 
 def job_to_dict(job: Job) -> dict:
-    """The job as plain data, keys in declaration order, unset optional sections dropped."""
-    return _drop_none(asdict(job))
+    """The job as plain data: name first, then keys in declaration order, unset options dropped."""
+    data = _drop_none(asdict(job))
+    return {"name": data.pop("name", None), **data}
 
 
 def _drop_none(value):

@@ -56,7 +56,7 @@ class SimplifiedMaxTransfer(QualityFunction):
         # y = (G G^T)^+ G xi, the minimum-norm least-squares solution of G^T y = xi
         y = np.linalg.lstsq(G.T, xi, rcond=self.rank_tolerance)[0]
         projected = G.T @ y
-        value = float(xi @ projected)
+        value = float(projected @ projected)  # = xi^T P xi for the orthogonal projector P
         if not gradient:
             return Evaluation(value)
         # df = 2 y^T dG (xi - G^T y) + 2 (G^T y)^T dxi

@@ -1,0 +1,32 @@
+"""The ``graspplan`` Typer application; each command lives in its own module."""
+
+from __future__ import annotations
+
+import typer
+
+from . import optimize
+
+app = typer.Typer(
+    name="graspplan",
+    help="Grasp and fixture planning with exact-cone quality functions, gradient flows and certificates.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+
+@app.callback()
+def _root() -> None:
+    """Grasp and fixture planning with exact-cone quality functions, gradient flows and certificates.
+
+    Results go to the file given with -o (or stdout); progress and errors go to stderr.
+    Exit codes: 0 done, 1 a check or a job failed, 2 bad input.
+    """
+
+
+app.command("optimize")(optimize.optimize)
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,30 @@
+"""``graspplan optimize JOB.yaml [-o OUT.json]``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from graspplan.optimize import run_job
+from graspplan.result import to_json
+from graspplan.spec import load_job
+
+from .common import emit, guarded, stderr_progress
+
+
+def optimize(
+    job: Path = typer.Argument(..., help="Job file (YAML)."),
+    output: Optional[Path] = typer.Option(None, "-o", "--output", help="Result file (JSON); stdout when omitted."),
+    workers: int = typer.Option(1, "--workers", "-w", min=1, help="Worker processes for the starts."),
+) -> None:
+    """Run the job's quality function with multi-start gradient flows and write ranked grasps."""
+    with guarded():
+        spec = load_job(job)
+        update, close = stderr_progress(spec.search.starts, f"{spec.name}: starts")
+        try:
+            run = run_job(spec, str(job), job.parent, workers=workers, progress=update)
+        finally:
+            close()
+        emit(to_json(run.document), output)

@@ -1,0 +1,198 @@
+"""Multi-start gradient flows: starts, phase one, parallel runs, distinct ranked grasps.
+
+Start i is drawn with its own generator, the i-th child of ``SeedSequence(search.seed)``; the job's
+``initial`` start, when given, replaces start 0. So any single start can be replayed alone, and the
+results do not depend on how many worker processes ran them.
+
+Phase one: a function defined on force-closure grasps only (``needs_force_closure``) cannot be
+followed from a start outside force closure (its value is 0 or infinite there, with no useful
+gradient). Such a start first follows the flow of ``fc_margin`` (maximise) until the margin reaches
+``PHASE_ONE_TARGET``, then the function's own flow.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import quality as quality_registry
+from .errors import SolverError, SurfaceError
+from .flow import FlowResult, FlowSettings, StopReason, gradient_flow
+from .problem import Problem
+from .surfaces import SurfaceSample
+
+#: fc_margin value (normal forces summing to 1) at which phase one hands over to the main flow.
+PHASE_ONE_TARGET = 1e-3
+#: name of the phase-one objective
+PHASE_ONE_QUALITY = "fc_margin"
+
+
+@dataclass(frozen=True, eq=False)
+class StartResult:
+    """One start's outcome.
+
+    Attributes
+    ----------
+    start : int
+        Index of the start (0 is the job's ``initial`` start when given).
+    flow : FlowResult or None
+        The main flow (None when the start failed before it).
+    phase_one : FlowResult or None
+        The phase-one flow into force closure, when one was needed.
+    error : str
+        Why the start failed ("" when it did not).
+    """
+
+    start: int
+    flow: FlowResult | None
+    phase_one: FlowResult | None = None
+    error: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.flow is not None and self.flow.reason is not StopReason.FAILED and not self.error
+
+    @property
+    def iterations(self) -> int:
+        total = self.flow.iterations if self.flow is not None else 0
+        return total + (self.phase_one.iterations if self.phase_one is not None else 0)
+
+
+def start_samples(problem: Problem, starts: int, seed: int, initial: SurfaceSample | None = None):
+    """The ``starts`` starting contact sets: ``initial`` first (if given), then random ones."""
+    children = np.random.SeedSequence(seed).spawn(starts)
+    k = problem.template.count
+    samples = []
+    for index, child in enumerate(children):
+        if index == 0 and initial is not None:
+            samples.append(initial)
+        else:
+            samples.append(problem.surface.random(np.random.default_rng(child), k))
+    return samples
+
+
+def run_start(problem: Problem, index: int, sample: SurfaceSample, settings: FlowSettings, record: bool = True):
+    """Phase one (if needed) and the main flow from one start."""
+    phase_one = None
+    if problem.quality.needs_force_closure:
+        try:
+            feasible = problem.evaluate(sample, gradient=False).feasible
+        except (SolverError, SurfaceError) as error:
+            return StartResult(index, None, None, f"start {index}: {error}")
+        if not feasible:
+            margin = Problem(problem.surface, quality_registry.get(PHASE_ONE_QUALITY), problem.template)
+            phase_one = gradient_flow(margin, sample, settings, target=PHASE_ONE_TARGET, record=record)
+            if phase_one.reason is not StopReason.TARGET:
+                return StartResult(
+                    index, None, phase_one, f"start {index}: phase one did not reach force closure ({phase_one.reason.value})"
+                )
+            sample = phase_one.sample
+    flow = gradient_flow(problem, sample, settings, record=record)
+    error = f"start {index}: {flow.message}" if flow.reason is StopReason.FAILED else ""
+    return StartResult(index, flow, phase_one, error)
+
+
+# -- parallel execution ------------------------------------------------------------------------
+_WORKER = {}
+
+
+def _init_worker(problem, settings, record):
+    _WORKER.update(problem=problem, settings=settings, record=record)
+
+
+def _run_chunk(chunk):
+    return [run_start(_WORKER["problem"], i, s, _WORKER["settings"], _WORKER["record"]) for i, s in chunk]
+
+
+def run_starts(problem: Problem, samples, settings: FlowSettings, record: bool = True, workers: int = 1, progress=None):
+    """Run every start; ``workers > 1`` uses a local process pool. Results are in start order.
+
+    Parameters
+    ----------
+    progress : callable, optional
+        Called with the number of finished starts after each one (or each chunk).
+    """
+    indexed = list(enumerate(samples))
+    if workers <= 1 or len(indexed) < 2:
+        results = []
+        for i, sample in indexed:
+            results.append(run_start(problem, i, sample, settings, record))
+            if progress is not None:
+                progress(len(results))
+        return results
+    workers = min(workers, len(indexed))
+    chunks = [indexed[w::workers] for w in range(workers)]
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else None
+    context = multiprocessing.get_context(method)
+    results = []
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker, initargs=(problem, settings, record)) as pool:
+        for chunk_results in pool.map(_run_chunk, chunks):
+            results.extend(chunk_results)
+            if progress is not None:
+                progress(len(results))
+    return sorted(results, key=lambda r: r.start)
+
+
+def default_workers() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+
+
+# -- distinct ranked grasps --------------------------------------------------------------------
+def same_grasp(a: np.ndarray, b: np.ndarray, groups, tolerance: float) -> bool:
+    """Whether contact sets ``a`` and ``b`` (k, 3) coincide up to a permutation of identical fingers.
+
+    Within each group the best matching is found with the Hungarian method; the sets are the same
+    when every matched pair is closer than ``tolerance``.
+    """
+    from scipy.optimize import linear_sum_assignment  # local: keeps the CLI's start-up short
+
+    groups = np.asarray(groups)
+    for group in np.unique(groups):
+        members = np.flatnonzero(groups == group)
+        distance = np.linalg.norm(a[members][:, None, :] - b[members][None, :, :], axis=2)
+        rows, cols = linear_sum_assignment(distance**2)
+        if distance[rows, cols].max() > tolerance:
+            return False
+    return True
+
+
+def rank(problem: Problem, results, tie: float):
+    """Successful starts best first. Values within ``tie * max(1, |value|)`` of the first value of
+    their run of near-equal values are ties and keep start order (so the paper's ``initial`` start
+    is not outranked by round-off among equally good optima)."""
+    good = [r for r in results if r.ok and np.isfinite(r.flow.evaluation.value)]
+    sign = problem.quality.loss_sign()
+    good.sort(key=lambda r: (sign * r.flow.evaluation.value, r.start))
+    ranked, cluster, head = [], [], None
+    for result in good:
+        loss = sign * result.flow.evaluation.value
+        if head is not None and loss - head > tie * max(1.0, abs(head)):
+            ranked.extend(sorted(cluster, key=lambda r: r.start))
+            cluster, head = [], None
+        if head is None:
+            head = loss
+        cluster.append(result)
+    ranked.extend(sorted(cluster, key=lambda r: r.start))
+    return ranked
+
+
+def distinct_ranked(problem: Problem, results, keep: int, tolerance: float, tie: float = 0.0):
+    """The best ``keep`` successful starts (see :func:`rank`), no two the same grasp.
+
+    ``tolerance`` is a fraction of the object's size.
+    """
+    good = rank(problem, results, tie)
+    chosen = []
+    distance = tolerance * problem.surface.size
+    for result in good:
+        points = result.flow.sample.points
+        if any(same_grasp(points, c.flow.sample.points, problem.template.groups, distance) for c in chosen):
+            continue
+        chosen.append(result)
+        if len(chosen) == keep:
+            break
+    return chosen

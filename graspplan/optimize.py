@@ -1,0 +1,112 @@
+"""``graspplan optimize``: a job's multi-start gradient flows to a ranked result document."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .analysis import analyse
+from .errors import SolverError
+from .flow import FlowSettings
+from .multistart import StartResult, distinct_ranked, run_starts, start_samples
+from .problem import Problem, build_problem, initial_sample
+from .result import contact_records, grasp_record, result_document
+from .spec import Job, job_to_dict
+from .tolerances import DEFAULT, Tolerances
+
+
+@dataclass(frozen=True, eq=False)
+class JobRun:
+    """A finished optimisation: the document to write, and what made it (for plots)."""
+
+    document: dict
+    problem: Problem
+    starts: list  # StartResult, in start order
+    chosen: list  # StartResult, ranked
+
+
+def run_job(
+    job: Job,
+    file: str = "<job>",
+    base_dir: Path | None = None,
+    workers: int = 1,
+    progress=None,
+    tolerances: Tolerances = DEFAULT,
+) -> JobRun:
+    """Run ``job``: every start's flow, distinct ranked grasps, their metrics and certificates.
+
+    Raises
+    ------
+    SpecError
+        For a job that cannot run (bad surface, inapplicable quality function, bad ``initial``).
+    SolverError
+        When no start could be evaluated at all.
+    """
+    began = time.perf_counter()
+    problem = build_problem(job, file, base_dir)
+    settings = FlowSettings(job.search.max_iterations, job.search.tolerance, tolerances=tolerances)
+    samples = start_samples(problem, job.search.starts, job.search.seed, initial_sample(job, problem.surface))
+    record = job.output.history
+    results = run_starts(problem, samples, settings, record=record, workers=workers, progress=progress)
+    chosen = distinct_ranked(problem, results, job.output.keep, tolerances.distinct, job.search.tolerance)
+    if not chosen:
+        errors = "; ".join(r.error for r in results if r.error)[:500]
+        raise SolverError(f"no start of {job.name} produced a grasp ({errors or 'every value was infinite'})")
+    grasps = [_grasp(problem, rank, result) for rank, result in enumerate(chosen, start=1)]
+    failed = sum(1 for r in results if not r.ok)
+    stats = {
+        "starts": len(results),
+        "failed_starts": failed,
+        "iterations": sum(r.iterations for r in results),
+        "seconds": round(time.perf_counter() - began, 3),
+    }
+    frame = {
+        "center_of_mass": problem.surface.center_of_mass,
+        "torque_scale": problem.template.torque_scale,
+        "size": problem.surface.size,
+    }
+    runs = [_run_record(r) for r in results] if record else None
+    document = result_document(_job_record(job, problem), grasps, stats, frame, runs)
+    return JobRun(document, problem, results, chosen)
+
+
+def _job_record(job: Job, problem: Problem) -> dict:
+    record = job_to_dict(job)
+    record["torque_scale"] = problem.template.torque_scale
+    return record
+
+
+def _grasp(problem: Problem, rank: int, result: StartResult) -> dict:
+    sample = result.flow.sample
+    surface = problem.surface
+    coords = surface.coords_of(sample.points) if surface.has_coords else None
+    contacts = problem.contacts(sample)
+    analysis = analyse(contacts)
+    evaluation = result.flow.evaluation
+    search = {
+        "start": result.start,
+        "iterations": result.iterations,
+        "converged": result.flow.converged,
+        "reason": result.flow.reason.value,
+    }
+    if result.phase_one is not None:
+        search["phase_one_iterations"] = result.phase_one.iterations
+    records = contact_records(sample.points, sample.normals, coords, problem.template)
+    return grasp_record(rank, problem.quality, evaluation.value, evaluation.reason, records, analysis, search)
+
+
+def _run_record(result: StartResult) -> dict:
+    """One start's iteration history (phase one first, when there was one)."""
+    record = {"start": result.start, "ok": result.ok}
+    if result.error:
+        record["error"] = result.error
+    for name, flow in (("phase_one", result.phase_one), ("flow", result.flow)):
+        if flow is None:
+            continue
+        part = {"iterations": flow.iterations, "reason": flow.reason.value}
+        for key in ("value", "coords", "points"):
+            if key in flow.history:
+                part[key] = flow.history[key]
+        record[name] = part
+    return record
