@@ -33,8 +33,12 @@ def run_job(
     workers: int = 1,
     progress=None,
     tolerances: Tolerances = DEFAULT,
+    record: bool | None = None,
 ) -> JobRun:
     """Run ``job``: every start's flow, distinct ranked grasps, their metrics and certificates.
+
+    ``record`` keeps every start's iteration history in memory (for plots) even when the job's
+    ``output.history`` does not write it; the document holds ``runs`` only when ``output.history``.
 
     Raises
     ------
@@ -47,7 +51,8 @@ def run_job(
     problem = build_problem(job, file, base_dir)
     settings = FlowSettings(job.search.max_iterations, job.search.tolerance, tolerances=tolerances)
     samples = start_samples(problem, job.search.starts, job.search.seed, initial_sample(job, problem.surface))
-    record = job.output.history
+    write_runs = job.output.history
+    record = write_runs if record is None else (record or write_runs)
     results = run_starts(problem, samples, settings, record=record, workers=workers, progress=progress)
     chosen = distinct_ranked(problem, results, job.output.keep, tolerances.distinct, job.search.tolerance)
     if not chosen:
@@ -66,7 +71,7 @@ def run_job(
         "torque_scale": problem.template.torque_scale,
         "size": problem.surface.size,
     }
-    runs = [_run_record(r) for r in results] if record else None
+    runs = [_run_record(r) for r in results] if write_runs else None
     document = result_document(_job_record(job, problem), grasps, stats, frame, runs)
     return JobRun(document, problem, results, chosen)
 
