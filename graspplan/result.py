@@ -69,6 +69,7 @@ def write_atomic(path, text: str) -> None:
     directory = path.parent if str(path.parent) else Path(".")
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
     try:
+        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp's 0600 is not what users expect
         with os.fdopen(handle, "w") as stream:
             stream.write(text)
             stream.flush()
@@ -80,6 +81,12 @@ def write_atomic(path, text: str) -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def contact_records(sample_points, normals, coords, template, roles=None) -> list[dict]:

@@ -1,0 +1,63 @@
+"""Shared test helpers: finite differences and small job builders."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+def central_difference(function, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
+    """Central finite-difference gradient of a scalar function of an array."""
+    x = np.asarray(x, dtype=float)
+    grad = np.zeros_like(x)
+    for index in np.ndindex(x.shape):
+        plus, minus = x.copy(), x.copy()
+        plus[index] += step
+        minus[index] -= step
+        grad[index] = (function(plus) - function(minus)) / (2 * step)
+    return grad
+
+
+def normal_difference(function, normals: np.ndarray, step: float = 1e-6) -> np.ndarray:
+    """Finite-difference gradient with respect to unit normals, tangential to the unit sphere.
+
+    Each normal is perturbed and re-normalised, so the result is the gradient's component
+    tangent to the sphere of unit vectors (the part that is well defined).
+    """
+
+    def on_sphere(n):
+        return function(n / np.linalg.norm(n, axis=1, keepdims=True))
+
+    return central_difference(on_sphere, normals, step)
+
+
+def tangential(vectors: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    return vectors - np.sum(vectors * normals, axis=1, keepdims=True) * normals
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261212)
+
+
+def random_contacts(rng, k, spread=1.0):
+    points = rng.normal(size=(k, 3)) * spread
+    normals = rng.normal(size=(k, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return points, normals
+
+
+def sphere_job(count=3, model="pcwf", quality="simplified_analytic_center", radius=100.0, **search):
+    contacts = {"count": count, "model": model}
+    if model != "fpc":
+        contacts["mu"] = 0.5
+    if model == "sfce":
+        contacts["torsion_mu"] = 0.1
+    job = {"object": {"sphere": {"radius": radius}}, "contacts": contacts, "quality": quality}
+    if search:
+        job["search"] = search
+    return job
