@@ -200,7 +200,9 @@ def normal_wrench_sum(contacts: ContactSet) -> np.ndarray:
     nu = -contacts.normals
     force = nu.sum(axis=0)
     torque = cross(contacts.points, nu).sum(axis=0) / contacts.torque_scale
-    return np.concatenate([force, torque])
+    wrench = np.empty(6)
+    wrench[:3], wrench[3:] = force, torque
+    return wrench
 
 
 def grasp_map_adjoint(contacts: ContactSet, C: np.ndarray, c_xi: np.ndarray | None = None):

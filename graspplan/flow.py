@@ -149,8 +149,9 @@ def gradient_flow(
     for iteration in range(settings.max_iterations):
         if target is not None and sign * (evaluation.value - target) <= 0:
             return finish(sample, evaluation, iteration, StopReason.TARGET)
-        norms = np.linalg.norm(gradient, axis=1)
-        gnorm2 = float(np.sum(norms**2))
+        squares = (gradient * gradient).sum(axis=1)
+        gnorm2 = float(squares.sum())
+        norms = np.sqrt(squares)
         if np.sqrt(gnorm2) * size <= tol * max(1.0, abs(loss)):
             return finish(sample, evaluation, iteration, StopReason.GRADIENT)
         largest = float(norms.max())
@@ -173,8 +174,8 @@ def gradient_flow(
         # Barzilai-Borwein step for the next iteration (vector transport by re-projection)
         s = trial.points - sample.points
         y = new_gradient - gradient
-        sy = float(np.sum(s * y))
-        step = float(np.sum(s * s)) / sy if sy > 0 else 2.0 * step
+        sy = float((s * y).sum())
+        step = float((s * s).sum()) / sy if sy > 0 else 2.0 * step
         change = loss - new_loss
         sample, loss, gradient, evaluation = trial, new_loss, new_gradient, new_evaluation
         remember(sample, sign * loss)

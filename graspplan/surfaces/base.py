@@ -52,7 +52,7 @@ class SurfaceSample:
 
 def tangent_projection(normals: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     """Project (k, 3) vectors onto the tangent planes with the given unit normals."""
-    return vectors - np.sum(vectors * normals, axis=1, keepdims=True) * normals
+    return vectors - (vectors * normals).sum(axis=1)[:, None] * normals
 
 
 def riemannian_gradient(sample: SurfaceSample, grad_points, grad_normals) -> np.ndarray:

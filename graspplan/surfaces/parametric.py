@@ -121,7 +121,7 @@ class StarSurface(Surface):
         evaluation of F at x gives the geometry at the projected point.
         """
         points = np.atleast_2d(np.asarray(points, dtype=float))
-        if not np.all(np.isfinite(points)) or np.any(np.sum(points * points, axis=1) == 0.0):
+        if not np.isfinite(points).all() or ((points * points).sum(axis=1) == 0.0).any():
             raise SurfaceError("cannot project the centre or a non-finite point onto the surface")
         F, grad, hess = self.implicit(points)
         scale = F ** (1.0 / self.degree)
@@ -135,7 +135,7 @@ class StarSurface(Surface):
 
     @staticmethod
     def _geometry(points, grad, hess, scale, coords=None) -> SurfaceSample:
-        length = np.sqrt(np.sum(grad * grad, axis=1))
+        length = np.sqrt((grad * grad).sum(axis=1))
         normals = grad / length[:, None]
         projector = np.eye(3)[None] - normals[:, :, None] * normals[:, None, :]
         shape = projector @ hess @ projector * (scale / length)[:, None, None]
@@ -164,6 +164,7 @@ class Ellipsoid(StarSurface):
             raise SurfaceError("ellipsoid radii must be three positive numbers")
         self.radii = radii
         self.exponents = (1.0, 1.0)
+        self._hessian = np.diag(2.0 / radii**2)
 
     @property
     def size(self) -> float:
@@ -171,9 +172,9 @@ class Ellipsoid(StarSurface):
 
     def implicit(self, points):
         inv2 = 1.0 / self.radii**2
-        F = np.sum(points**2 * inv2, axis=1)
+        F = (points * points * inv2).sum(axis=1)
         grad = 2.0 * points * inv2
-        hess = np.broadcast_to(np.diag(2.0 * inv2), (len(points), 3, 3))
+        hess = np.broadcast_to(self._hessian, (len(points), 3, 3))
         return F, grad, hess
 
     def random(self, rng: np.random.Generator, count: int) -> SurfaceSample:
