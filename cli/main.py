@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from . import optimize
+from . import evaluate, optimize, verify
 
 app = typer.Typer(
     name="graspplan",
@@ -26,6 +26,8 @@ def _root() -> None:
 
 
 app.command("optimize")(optimize.optimize)
+app.command("evaluate")(evaluate.evaluate)
+app.command("verify")(verify.verify)
 
 
 def main() -> None:

@@ -31,12 +31,7 @@ def _per_contact(contacts: ContactSet, x: np.ndarray) -> list:
     return [[float(v) for v in x[offsets[i] : offsets[i + 1]]] for i in range(contacts.count)]
 
 
-def certify(
-    contacts: ContactSet,
-    margin: MarginSolution | None = None,
-    center_of_mass=None,
-    tolerances: Tolerances = DEFAULT,
-):
+def certify(contacts: ContactSet, margin: MarginSolution | None = None, tolerances: Tolerances = DEFAULT):
     """Decide force closure with a checkable certificate.
 
     Parameters
@@ -45,9 +40,9 @@ def certify(
         Points about the centre of mass.
     margin : MarginSolution, optional
         A margin solve already made for these contacts (saves one SOCP).
-    center_of_mass : (3,) float, optional
-        Where the object frame's centre of mass is (recorded so that ``verify`` can rebuild the
-        points about it from the result's object-frame points); default the origin.
+
+    The certificate records the torque scale; the centre of mass the points were taken about is
+    the result document's ``frame.center_of_mass``.
 
     Returns
     -------
@@ -56,10 +51,7 @@ def certify(
         JSON-ready (see the module docstring).
     """
     margin = solve_margin(contacts, tolerances) if margin is None else margin
-    frame = {
-        "center_of_mass": [float(v) for v in (np.zeros(3) if center_of_mass is None else center_of_mass)],
-        "torque_scale": float(contacts.torque_scale),
-    }
+    frame = {"torque_scale": float(contacts.torque_scale)}
     G = grasp_map(contacts)
     if margin.force_closure:
         x = margin.force - np.linalg.pinv(G) @ (G @ margin.force)

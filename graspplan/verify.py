@@ -35,7 +35,9 @@ from .contacts import ContactModel, ContactSet, cone_axis, grasp_map
 from .tolerances import DEFAULT, Tolerances
 
 EPSILONS = ("epsilon_l1", "epsilon_l2", "epsilon_linf")
-_MATCH = 1e-9  # relative agreement required between stored and recomputed numbers
+#: relative agreement required between stored and recomputed numbers: result files keep 12
+#: significant digits, and recomputing from rounded points and forces moves the last few
+_MATCH = 1e-7
 
 
 def cone_lipschitz(contacts: ContactSet) -> np.ndarray:
@@ -193,12 +195,15 @@ def load_result(path) -> dict:
     return data
 
 
-def _contacts_of(grasp: dict, job: dict, certificate: dict, where: str) -> ContactSet:
+def _contacts_of(grasp: dict, job: dict, frame: dict, certificate: dict, where: str) -> ContactSet:
     entries = grasp.get("contacts")
     if not isinstance(entries, list) or not entries:
         raise ResultFormatError(f"{where}.contacts: a list of contacts is needed")
     job_contacts = job.get("contacts", {}) if isinstance(job, dict) else {}
-    center = np.asarray(certificate.get("center_of_mass", [0.0, 0.0, 0.0]), dtype=float)
+    try:
+        center = np.asarray(frame.get("center_of_mass", [0.0, 0.0, 0.0]), dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        raise ResultFormatError("frame.center_of_mass: three numbers are needed") from None
     points, normals, models, mu, torsion = [], [], [], [], []
     for i, entry in enumerate(entries):
         try:
@@ -210,11 +215,11 @@ def _contacts_of(grasp: dict, job: dict, certificate: dict, where: str) -> Conta
         mu.append(float(entry.get("mu", job_contacts.get("mu")) or 0.0))
         torsion.append(float(entry.get("torsion_mu", job_contacts.get("torsion_mu")) or 0.0))
     scale = certificate.get("torque_scale")
-    job_scale = job.get("torque_scale") if isinstance(job, dict) else None
-    if isinstance(job_scale, (int, float)) and not isinstance(job_scale, bool):
-        if scale is not None and not math.isclose(float(scale), float(job_scale), rel_tol=1e-12):
-            raise ResultFormatError(f"{where}.certificate.torque_scale: differs from the job's torque_scale")
-        scale = job_scale
+    for recorded in (frame.get("torque_scale"), job.get("torque_scale") if isinstance(job, dict) else None):
+        if isinstance(recorded, (int, float)) and not isinstance(recorded, bool):
+            if scale is not None and not math.isclose(float(scale), float(recorded), rel_tol=1e-9):
+                raise CheckFailure(f"certificate.torque_scale = {scale!r} differs from the job's {recorded!r}")
+            scale = recorded
     if scale is None:
         raise ResultFormatError(f"{where}.certificate.torque_scale: missing")
     normals = np.asarray(normals, dtype=float)
@@ -229,8 +234,9 @@ def _contacts_of(grasp: dict, job: dict, certificate: dict, where: str) -> Conta
 
 
 def _close(a, b) -> bool:
-    a, b = float(a), float(b)
-    return math.isclose(a, b, rel_tol=_MATCH, abs_tol=1e-12)
+    if not isinstance(a, (int, float)) or isinstance(a, bool):
+        return False
+    return math.isclose(float(a), float(b), rel_tol=_MATCH, abs_tol=1e-10)
 
 
 def check_certificate(contacts: ContactSet, grasp: dict, tolerances: Tolerances = DEFAULT) -> str:
@@ -253,9 +259,13 @@ def check_certificate(contacts: ContactSet, grasp: dict, tolerances: Tolerances 
         numbers = positive_numbers(contacts, x, tolerances)
         if not numbers["holds"]:
             return numbers["failure"]
-        for key in ("residual", "sigma_min", "margin"):
+        for key in ("sigma_min", "margin"):
             if key not in certificate or not _close(certificate[key], numbers[key]):
                 return f"certificate.{key} = {certificate.get(key)!r} but the contacts give {numbers[key]!r}"
+        scale = float(np.linalg.norm(x))
+        stored_residual = certificate.get("residual")
+        if not isinstance(stored_residual, (int, float)) or abs(stored_residual - numbers["residual"]) > 1e-9 * scale:
+            return f"certificate.residual = {stored_residual!r} but the contacts give |G x| = {numbers['residual']!r}"
         stored = certificate.get("inscribed_radius", [])
         if len(stored) != contacts.count or not all(_close(a, b) for a, b in zip(stored, numbers["inscribed_radius"])):
             return f"certificate.inscribed_radius = {stored!r} but the contacts give {numbers['inscribed_radius']!r}"
@@ -305,13 +315,14 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT) -> Report:
     """Re-check every grasp's certificate of a result (as loaded from JSON)."""
     report = Report()
     job = data.get("job", {})
+    frame = data.get("frame", {}) if isinstance(data.get("frame"), dict) else {}
     for index, grasp in enumerate(data["grasps"]):
         where = f"grasps[{index}]"
         if not isinstance(grasp, dict):
             raise ResultFormatError(f"{where}: a grasp must be a mapping")
         certificate = grasp.get("certificate") if isinstance(grasp.get("certificate"), dict) else {}
         try:
-            contacts = _contacts_of(grasp, job, certificate, where)
+            contacts = _contacts_of(grasp, job, frame, certificate, where)
             failure = check_certificate(contacts, grasp, tolerances)
         except CheckFailure as error:
             failure = str(error)

@@ -474,7 +474,7 @@ class MinAnalyticCenter(QualityFunction):
     def __init__(self, tolerances: Tolerances = DEFAULT):
         self.tolerances = tolerances
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         margin = solve_margin(contacts, self.tolerances)
         if not margin.force_closure:
             reason = (

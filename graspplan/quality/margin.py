@@ -261,7 +261,7 @@ class ForceClosureMargin(QualityFunction):
     def __init__(self, tolerances: Tolerances = DEFAULT):
         self.tolerances = tolerances
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         solution = solve_margin(contacts, self.tolerances)
         details = {
             "force_closure": solution.force_closure,

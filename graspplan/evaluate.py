@@ -1,0 +1,194 @@
+"""``graspplan evaluate``: metrics and certificates of given contact sets, without optimisation.
+
+The contacts file (CONTRACT.md) holds ``{"grasps": [{"contacts": [...]}, ...]}``; each contact is
+given by ``point`` plus outward unit ``normal`` (object frame), or by surface ``coords``. A result
+file is also a contacts file: its other keys (rank, quality, metrics, the contacts' model and
+friction, ...) are read past, and the job's contact model, friction and torque scale are used.
+Every value is checked, and a bad one is a :class:`~graspplan.errors.SpecError` naming the file
+and the key path (``grasps[0].contacts[1].normal``).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import quality as quality_registry
+from .analysis import analyse, applicable_metrics
+from .errors import SpecError
+from .problem import ContactTemplate, build_problem
+from .result import contact_records, result_document
+from .spec import Job, job_to_dict
+
+#: keys a contact entry may carry (those of a result file's contacts are read past)
+_CONTACT_KEYS = {"point", "normal", "coords", "model", "mu", "torsion_mu", "role"}
+
+
+def _numbers(value, count: int, file: str, key: str) -> np.ndarray:
+    if not isinstance(value, list) or len(value) != count:
+        raise SpecError(file, key, f"must be a list of {count} numbers")
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        raise SpecError(file, key, f"must be a list of {count} numbers")
+    array = np.array(value, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise SpecError(file, key, "must be finite numbers")
+    return array
+
+
+def load_contacts_file(path) -> list:
+    """The raw grasps of a contacts (or result) file: a list of lists of contact dicts."""
+    path = Path(path)
+    file = str(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise SpecError(file, "", "file not found") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise SpecError(file, "", f"cannot read: {error}") from None
+    except json.JSONDecodeError as error:
+        raise SpecError(file, "", f"not valid JSON (line {error.lineno})") from None
+    if not isinstance(data, dict):
+        raise SpecError(file, "", "a contacts file must be a JSON object with a list of grasps")
+    grasps = data.get("grasps")
+    if not isinstance(grasps, list) or not grasps:
+        raise SpecError(file, "grasps", "a non-empty list of grasps is needed")
+    out = []
+    for g, grasp in enumerate(grasps):
+        if not isinstance(grasp, dict) or "contacts" not in grasp:
+            raise SpecError(file, f"grasps[{g}]", "a grasp needs its list of contacts")
+        contacts = grasp["contacts"]
+        if not isinstance(contacts, list) or not contacts:
+            raise SpecError(file, f"grasps[{g}].contacts", "a non-empty list of contacts is needed")
+        for c, entry in enumerate(contacts):
+            where = f"grasps[{g}].contacts[{c}]"
+            if not isinstance(entry, dict):
+                raise SpecError(file, where, "a contact must be an object with point and normal, or coords")
+            unknown = sorted(set(entry) - _CONTACT_KEYS)
+            if unknown:
+                raise SpecError(file, f"{where}.{unknown[0]}", "unknown key")
+        out.append(contacts)
+    return out
+
+
+def contact_sample(surface, entries: list, file: str, where: str):
+    """Points and outward normals (object frame) of one grasp's contact entries."""
+    points, normals = [], []
+    for c, entry in enumerate(entries):
+        key = f"{where}.contacts[{c}]"
+        if "point" in entry or "normal" in entry:
+            if "point" not in entry or "normal" not in entry:
+                missing = "normal" if "point" in entry else "point"
+                raise SpecError(file, f"{key}.{missing}", "required key is missing (point and normal go together)")
+            point = _numbers(entry["point"], 3, file, f"{key}.point")
+            normal = _numbers(entry["normal"], 3, file, f"{key}.normal")
+            length = float(np.linalg.norm(normal))
+            if abs(length - 1.0) > 1e-6:
+                raise SpecError(file, f"{key}.normal", f"must be a unit vector (|n| = {length:.6g})")
+            points.append(point)
+            normals.append(normal / length)
+        elif "coords" in entry:
+            if not surface.has_coords:
+                raise SpecError(file, f"{key}.coords", "this surface has no coordinates: give point and normal")
+            coords = _numbers(entry["coords"], 2, file, f"{key}.coords")
+            sample = surface.at_coords(coords[None, :])
+            points.append(sample.points[0])
+            normals.append(sample.normals[0])
+        else:
+            raise SpecError(file, key, "a contact needs point and normal, or coords")
+    return np.array(points), np.array(normals)
+
+
+#: where a bad --metrics value comes from, for the one-line error
+COMMAND_LINE = "command line"
+
+
+def metric_names(names, models, file: str = COMMAND_LINE) -> list:
+    """The metrics to compute: every applicable one, or the named ones (each checked)."""
+    if names is None:
+        return applicable_metrics(models)
+    available = quality_registry.names()
+    for name in names:
+        if name not in available:
+            raise SpecError(file, "--metrics", f"unknown metric {name!r} (one of: {', '.join(available)})")
+        reason = quality_registry.get(name).applicable(models)
+        if reason:
+            raise SpecError(file, "--metrics", reason)
+    return list(names)
+
+
+def evaluate_job(job: Job, contacts_path, file: str = "<job>", base_dir: Path | None = None, metrics=None) -> dict:
+    """The result document of ``graspplan evaluate`` (grasps in the contacts file's order).
+
+    Parameters
+    ----------
+    job : Job
+        Gives the object, the contact model and friction, the torque scale.
+    contacts_path : path
+        The contacts (or result) file.
+    metrics : list of str, optional
+        Metric names; every applicable metric by default.
+    """
+    began = time.perf_counter()
+    problem = build_problem(job, file, base_dir)
+    surface = problem.surface
+    spec = job.contacts
+    raw = load_contacts_file(contacts_path)
+    cfile = str(contacts_path)
+    grasps = []
+    for g, entries in enumerate(raw):
+        where = f"grasps[{g}]"
+        points, normals = contact_sample(surface, entries, cfile, where)
+        k = len(points)
+        template = ContactTemplate(
+            models=(problem.template.models[0],) * k,
+            mu=np.full(k, spec.mu or 0.0),
+            torsion_mu=np.full(k, spec.torsion_mu or 0.0),
+            torque_scale=problem.template.torque_scale,
+            groups=(0,) * k,
+        )
+        names = metric_names(metrics, template.models)
+        contacts = template.contacts(points, normals, surface.center_of_mass)
+        quality = problem.quality
+        analysis = analyse(contacts, names)
+        coords = surface.coords_of(points) if surface.has_coords else None
+        record = {"rank": g + 1}
+        if quality.name in analysis.metrics:
+            value = analysis.metrics[quality.name]
+            record["quality"] = {"name": quality.name, "value": value, "sense": quality.sense.value}
+            if value is None:
+                record["quality"]["reason"] = analysis.reasons.get(quality.name, "not finite")
+        record.update(
+            {
+                "contacts": contact_records(points, normals, coords, template),
+                "metrics": analysis.metrics,
+                "bounds": analysis.bounds,
+                "force_closure": analysis.force_closure,
+                "certificate": analysis.certificate,
+            }
+        )
+        if analysis.reasons:
+            record["reasons"] = analysis.reasons
+        grasps.append(record)
+    job_record = job_to_dict(job)
+    job_record["torque_scale"] = problem.template.torque_scale
+    frame = {
+        "center_of_mass": surface.center_of_mass,
+        "torque_scale": problem.template.torque_scale,
+        "size": surface.size,
+    }
+    stats = {"grasps": len(grasps), "seconds": round(time.perf_counter() - began, 3)}
+    return result_document(job_record, grasps, stats, frame)
+
+
+def parse_metric_list(text: str | None):
+    """``"a,b"`` to ``["a", "b"]`` (None stays None: every applicable metric)."""
+    if text is None:
+        return None
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    if not names:
+        raise SpecError(COMMAND_LINE, "--metrics", "give at least one metric name")
+    return names
+
