@@ -30,11 +30,13 @@ def ellipsoid_contacts(rng, k, model="pcwf", mu=0.6, torsion_mu=0.3, radii=(1.0,
     return ContactSet.uniform(points, normals, model, mu, torsion_mu, torque_scale)
 
 
-def contacts_with(rng, k, model, force_closure, tries=200, **options):
-    """A random ellipsoid contact set that is (or is not) force closure."""
+def contacts_with(rng, k, model, force_closure, tries=200, clearance=1e-3, **options):
+    """A random ellipsoid contact set that is (or is not) force closure, with its margin at least
+    ``clearance`` away from 0."""
     for _ in range(tries):
         contacts = ellipsoid_contacts(rng, k, model, **options)
-        if solve_margin(contacts).force_closure == force_closure:
+        solution = solve_margin(contacts)
+        if solution.force_closure == force_closure and abs(solution.value) > clearance:
             return contacts
     raise AssertionError(f"no {'' if force_closure else 'non-'}force-closure set of {k} {model} contacts found")
 

@@ -25,8 +25,9 @@ Stationarity of psi is ``G x(lambda) = lambda / |lambda|``: the worst wrench ``w
 is where ``d phi / d w = lambda`` is parallel to w, the fixed point of the projected ascent
 ``w <- lambda(w) / |lambda(w)|``. Each psi step is that ascent with the inner problem solved by one
 dual Newton step in R^6 (the convex part ``|lambda|`` linearised), switching to the full Newton step
-once the Hessian of psi is negative definite (quadratic convergence). Several seeds (the 12
-directions ``+-e_j`` and the 12 ``+-`` left singular vectors of G) are run; the best local
+once the Hessian of psi is negative definite (quadratic convergence). 25 seeds are run (24 fixed
+generic directions in the basis of G's left singular vectors, and the wrench the margin SOCP says
+the grasp resists worst): a short ascent from each, then the 6 best to convergence; the best local
 maximum is polished by the primal Newton solve at ``w*`` and reported.
 
 Gradient (Danskin, envelope): ``d g3 = -lambda*^T dG x* + x*^T dxi + sum_i d(-log D_i)/d nu_i . d nu_i``
@@ -35,6 +36,7 @@ at the worst wrench (the Lagrangian's partial derivative; no null-space basis is
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -168,7 +170,7 @@ def analytic_center(
     start : (n,) float
         Strictly feasible: ``G start = w`` (to rounding) and inside every cone.
     tolerance : float
-        Stop when the Newton decrement ``lambda^2 / 2`` is below this.
+        Stop when the Newton decrement ``lambda^2 / 2`` is below ``tolerance * (1 + |F|)``.
 
     Raises
     ------
@@ -195,7 +197,8 @@ def analytic_center(
         step = np.linalg.solve(kkt, rhs)[:n]
         decrement = 0.5 * float(step @ hessian @ step)
         decrements.append(decrement)
-        if decrement <= tolerance:
+        scale = 1.0 + abs(value)
+        if decrement <= tolerance * scale:
             break
         t = 1.0
         while True:
@@ -205,7 +208,11 @@ def analytic_center(
                 break
             t *= 0.5
             if t < 1e-12:
-                raise SolverError("min_analytic_center: the Newton line search failed")
+                break
+        if t < 1e-12:
+            if decrement <= 1e-8 * scale:
+                break  # converged to rounding: no step decreases F any more
+            raise SolverError("min_analytic_center: the Newton line search failed")
         x = trial
         value, gradient, hessian = barrier_value(contacts, x, xi, matrices)
     else:
@@ -269,6 +276,20 @@ class _Dual:
         return psi, x, H
 
 
+def _solve_each(systems: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve a batch of 6 x 6 systems; a singular one gets a NaN step (its seed stops)."""
+    try:
+        return np.linalg.solve(systems, rhs[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full_like(rhs, np.nan)
+        for i in range(len(rhs)):
+            try:
+                out[i] = np.linalg.solve(systems[i], rhs[i])
+            except np.linalg.LinAlgError:
+                pass
+        return out
+
+
 def _ascend(dual: _Dual, lam: np.ndarray, iterations: int, tolerance: float = 1e-13):
     """Monotone ascent of psi from every row of lam (s, 6), until the predicted increase
     ``g^T step`` is below ``tolerance * (1 + |psi|)``.
@@ -285,11 +306,17 @@ def _ascend(dual: _Dual, lam: np.ndarray, iterations: int, tolerance: float = 1e
         g = w - x @ dual.G.T
         residual = np.linalg.norm(g, axis=1)
         full = H + (eye[None] - np.einsum("si,sj->sij", w, w)) / norm[:, None, None]
+        healthy = np.all(np.isfinite(full), axis=(1, 2)) & ~done
+        full[~healthy] = -eye
+        H[~healthy] = -eye
+        g[~healthy] = 0.0
         newton = np.all(np.linalg.eigvalsh(full) < 0, axis=1)
         system = np.where(newton[:, None, None], -full, -H)
-        step = np.linalg.solve(system, g[..., None])[..., 0]
+        step = _solve_each(system, g)
         slope = np.sum(g * step, axis=1)
+        done |= ~healthy | ~np.isfinite(slope)
         done |= slope <= tolerance * (1.0 + np.abs(value))
+        step[done] = 0.0
         active = ~done
         if not np.any(active):
             break
@@ -379,11 +406,25 @@ def _bisect_slope(slope, finite, limit):
     return np.maximum(low, 1e-6 * np.where(finite, limit, 1.0))
 
 
+@functools.lru_cache(maxsize=1)
+def _generic_directions() -> np.ndarray:
+    """24 fixed, generic unit vectors of R^6 (a fixed generator seed: deterministic)."""
+    directions = np.random.default_rng(20261212).normal(size=(24, 6))
+    return directions / np.linalg.norm(directions, axis=1, keepdims=True)
+
+
 def seed_directions(G: np.ndarray) -> np.ndarray:
-    """The 24 seed wrench directions: ``+-e_j`` and ``+-`` the left singular vectors of G."""
+    """24 seed wrench directions: fixed generic directions expressed in the basis of the left
+    singular vectors of G (each signed so that it has a nonnegative component along the normal
+    wrench sum ``G xi``-like first column sum), so the seeds turn with the grasp.
+
+    Generic, not symmetric, seeds matter: from a seed in a symmetry plane of a symmetric grasp
+    (``+-e_j`` for three fingers on a great circle) the ascent stays in that plane and stops at a
+    stationary point that is not the maximum."""
     U = np.linalg.svd(G, full_matrices=False)[0]
-    basis = np.concatenate([np.eye(6), U.T])
-    return np.concatenate([basis, -basis])
+    reference = G.sum(axis=1)
+    signs = np.where(reference @ U < 0, -1.0, 1.0)
+    return _generic_directions() @ (U * signs).T
 
 
 @dataclass(frozen=True, eq=False)
@@ -412,7 +453,7 @@ def worst_wrench(
         SOCP's wrench multiplier. Near the edge of force closure the domain of psi is a long horn
         along it and the worst wrench lies far out in that horn.
     seeds : int, optional
-        Use only the first ``seeds`` of the 24 standard seed directions (tests).
+        Use only the first ``seeds`` of the 24 generic seed directions (tests).
     """
     G = grasp_map(contacts)
     xi = cone_axis(contacts)

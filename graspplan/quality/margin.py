@@ -37,6 +37,11 @@ from ..vectors import cross
 from .base import Evaluation, QualityFunction, Sense, register
 
 
+#: Margins at or below this (with unit total normal force) do not count as force closure: the
+#: solver's accuracy is about 1e-10, so such a grasp cannot be told from one on the boundary.
+FORCE_CLOSURE_MARGIN = 1e-9
+
+
 class MarginStatus:
     """graspplan's own names for the outcome of the margin SOCP."""
 
@@ -92,7 +97,8 @@ class MarginSolution:
 
     @property
     def force_closure(self) -> bool:
-        return bool(self.value > 0 and self.full_rank)
+        """``m > FORCE_CLOSURE_MARGIN`` and rank 6."""
+        return bool(self.value > FORCE_CLOSURE_MARGIN and self.full_rank)
 
 
 def tangent_frames(nu: np.ndarray) -> np.ndarray:
