@@ -14,6 +14,7 @@ from graspplan.spec import load_job
 GOLDEN_CONFIGS = {
     "example4_antipodal": "configs/example4_antipodal.yaml",
     "example5_symmetric": "configs/example5_symmetric.yaml",
+    "example3_min_analytic_center": "configs/example3_min_analytic_center.yaml",
 }
 
 #: keys whose values change from run to run (wall-clock time)
