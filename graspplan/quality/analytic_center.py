@@ -398,7 +398,7 @@ def _bisect_slope(slope, finite, limit):
     while not np.all(finite | (slope(high) < 0)):
         high = np.where(finite | (slope(high) < 0), high, 2.0 * high)
     low = np.zeros(len(limit))
-    for _ in range(60):
+    for _ in range(45):  # 2^-45 of the interval: the ascent polishes the rest
         middle = 0.5 * (low + high)
         rising = slope(middle) > 0
         low = np.where(rising, middle, low)
