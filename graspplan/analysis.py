@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import quality as quality_registry
+from .certificates import certify
 from .contacts import ContactSet
 from .errors import SolverError
 
@@ -60,15 +61,5 @@ def analyse(contacts: ContactSet, names=None) -> Analysis:
             reasons[name] = evaluation.reason or "not finite"
         if "bounds" in evaluation.details:
             bounds[name] = [float(b) for b in evaluation.details["bounds"]]
-    force_closure, certificate = _certify(contacts)
-    return Analysis(metrics, bounds, reasons, force_closure, certificate)
-
-
-def _certify(contacts: ContactSet):
-    # The certificate module is the only place that decides force closure.
-    try:
-        from .certificates import certify
-    except ImportError:  # until the certificates land: say so, never guess
-        return None, {"kind": "unavailable"}
-    force_closure, certificate = certify(contacts)
-    return bool(force_closure), certificate
+    force_closure, certificate = certify(contacts)  # the only place that decides force closure
+    return Analysis(metrics, bounds, reasons, bool(force_closure), certificate)

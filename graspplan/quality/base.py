@@ -110,9 +110,12 @@ def register(cls):
 
 
 def names() -> list[str]:
-    """Every registered quality function and metric name, in registration order."""
+    """Every registered name, in a fixed order: by the module's place in ``_MODULES``, then by
+    registration within the module (so the order does not depend on what was imported first)."""
     _load()
-    return list(_REGISTRY)
+    position = {f"{__package__}.{module}": i for i, module in enumerate(_MODULES)}
+    order = list(_REGISTRY)
+    return sorted(order, key=lambda name: (position.get(_REGISTRY[name].__module__, len(position)), order.index(name)))
 
 
 def get(name: str, **options) -> QualityFunction:
