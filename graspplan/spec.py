@@ -17,6 +17,7 @@ from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, Validation
 from pydantic.dataclasses import dataclass
 
 from .errors import SpecError
+from .mesh_spec import CsgSpec, MeshSpec
 
 _CONFIG = ConfigDict(extra="forbid")
 
@@ -70,6 +71,8 @@ class ObjectSpec:
     sphere: Optional[SphereSpec] = None
     ellipsoid: Optional[EllipsoidSpec] = None
     superquadric: Optional[SuperquadricSpec] = None
+    mesh: Optional[MeshSpec] = None
+    csg: Optional[CsgSpec] = None
 
     @model_validator(mode="after")
     def _exactly_one(self):

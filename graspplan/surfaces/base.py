@@ -37,6 +37,10 @@ class SurfaceSample:
         Surface coordinates (latitude u, longitude v for parametric surfaces).
     hint : (k,) int or None
         Surface-specific hint for the next projection (mesh face index).
+    tangent_normals : (k, 3) float or None
+        Normals of the planes the points actually move in, where they differ from ``normals``
+        (smoothed meshes: the flat face's normal, while ``normals`` is the interpolated normal
+        field). ``shape`` is then zero on these normals. None means ``normals``.
     """
 
     points: np.ndarray
@@ -44,6 +48,7 @@ class SurfaceSample:
     shape: np.ndarray
     coords: np.ndarray | None = None
     hint: np.ndarray | None = None
+    tangent_normals: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -61,11 +66,13 @@ def riemannian_gradient(sample: SurfaceSample, grad_points, grad_normals) -> np.
     ``P_T (grad_p + Dn^T grad_n)`` per contact, a (k, 3) array of tangent vectors. This equals
     ``J M^-1 (J^T grad_p + dn/dalpha^T grad_n)`` for any chart ``alpha`` with Jacobian J and first
     fundamental form ``M = J^T J``: the natural gradient, independent of the parametrisation.
+    Where the sample has ``tangent_normals`` (meshes), P_T projects onto those planes.
     """
     chained = np.asarray(grad_points, dtype=float)
     if grad_normals is not None:
         chained = chained + np.einsum("kji,kj->ki", sample.shape, grad_normals)
-    return tangent_projection(sample.normals, chained)
+    planes = sample.normals if sample.tangent_normals is None else sample.tangent_normals
+    return tangent_projection(planes, chained)
 
 
 class Surface(abc.ABC):

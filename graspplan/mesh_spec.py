@@ -1,0 +1,142 @@
+"""Job-spec sections for mesh objects and CSG workpieces (``object.mesh``, ``object.csg``).
+
+Strict like the rest of :mod:`graspplan.spec` (frozen pydantic dataclasses, unknown keys are
+errors). The numbers are checked here; whether a file loads and is a closed, oriented surface is
+checked when the surface is built (:func:`graspplan.problem.build_surface`).
+
+CSG shapes form a tree: each node is exactly one primitive (``box``, ``cylinder``, ``sphere``) or
+one boolean operation (``union``, ``difference``, ``intersection``, a list of nodes), optionally
+moved by ``rotate`` (degrees about x, then y, then z, fixed axes) and then ``translate``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+from typing import Annotated, Literal, Optional
+
+from pydantic import ConfigDict, Field, model_validator
+from pydantic.dataclasses import dataclass
+
+_CONFIG = ConfigDict(extra="forbid")
+
+_PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
+_Float = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+_Fraction = Annotated[float, Field(strict=True, gt=0, lt=1, allow_inf_nan=False)]
+_NonNegativeInt = Annotated[int, Field(strict=True, ge=0)]
+_Vector3 = tuple[_Float, _Float, _Float]
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class SmoothingSpec:
+    """Taubin smoothing of the vertices before the normal field is built.
+
+    ``iterations`` counts half-steps (a shrinking step with ``lamb`` and an inflating step with
+    ``nu`` make one pair), so it must be even. ``0 < 1/lamb - 1/nu < 0.1`` is Taubin's pass-band
+    condition: low frequencies (the shape) are kept, there is no shrinkage.
+    """
+
+    method: Literal["taubin", "none"] = "taubin"
+    iterations: _NonNegativeInt = 10
+    lamb: _Fraction = 0.5
+    nu: _Fraction = 0.51
+
+    @model_validator(mode="after")
+    def _pass_band(self):
+        if self.iterations % 2:
+            raise ValueError(f"iterations must be even (shrink and inflate in pairs), got {self.iterations}")
+        band = 1.0 / self.lamb - 1.0 / self.nu
+        if not 0.0 < band < 0.1:
+            raise ValueError(f"lamb and nu must satisfy 0 < 1/lamb - 1/nu < 0.1 (no shrinkage), got {band:.4g}")
+        return self
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class MeshSpec:
+    """A triangle mesh file (STL, OBJ, PLY, OFF, GLB); a relative path is relative to the job file.
+
+    ``scale`` multiplies the coordinates (for example 0.001 for a file in mm, used in m).
+    ``max_edge`` (in the scaled units) splits triangles until no edge is longer, before smoothing.
+    """
+
+    path: Annotated[str, Field(strict=True, min_length=1)]
+    scale: _PositiveFloat = 1.0
+    smoothing: SmoothingSpec = SmoothingSpec()
+    max_edge: Optional[_PositiveFloat] = None
+
+
+# -- CSG ---------------------------------------------------------------------------------------
+@dataclass(frozen=True, config=_CONFIG)
+class BoxSpec:
+    """Axis-aligned box centred at the origin, edge lengths ``size``."""
+
+    size: tuple[_PositiveFloat, _PositiveFloat, _PositiveFloat]
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class CylinderSpec:
+    """Cylinder along z centred at the origin."""
+
+    radius: _PositiveFloat
+    height: _PositiveFloat
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class BallSpec:
+    """Sphere centred at the origin."""
+
+    radius: _PositiveFloat
+
+
+_PRIMITIVES = ("box", "cylinder", "sphere")
+_OPERATIONS = ("union", "difference", "intersection")
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class CsgNode:
+    """One node of a CSG tree: a primitive or a boolean operation, then a rigid motion."""
+
+    box: Optional[BoxSpec] = None
+    cylinder: Optional[CylinderSpec] = None
+    sphere: Optional[BallSpec] = None
+    union: Optional[tuple["CsgNode", ...]] = None
+    difference: Optional[tuple["CsgNode", ...]] = None
+    intersection: Optional[tuple["CsgNode", ...]] = None
+    rotate: Optional[_Vector3] = None
+    translate: Optional[_Vector3] = None
+
+    @model_validator(mode="after")
+    def _exactly_one(self):
+        given = [name for name in _PRIMITIVES + _OPERATIONS if getattr(self, name) is not None]
+        if len(given) != 1:
+            found = ", ".join(given) if given else "none"
+            raise ValueError(f"a CSG node needs exactly one of {', '.join(_PRIMITIVES + _OPERATIONS)}; found {found}")
+        if given[0] in _OPERATIONS and len(getattr(self, given[0])) < 2:
+            raise ValueError(f"{given[0]} needs at least two shapes")
+        return self
+
+    @property
+    def kind(self) -> str:
+        return next(f.name for f in fields(self) if getattr(self, f.name) is not None)
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class CsgSpec:
+    """A CSG workpiece built with manifold3d.
+
+    Attributes
+    ----------
+    shape : CsgNode
+        The tree.
+    round : float, optional
+        Edge rounding radius (length units of the shape). Without it the edges stay sharp.
+    max_edge : float, optional
+        Largest triangle edge of the mesh. Default: ``round / 2`` with rounding, else 1/20 of
+        the largest extent of the shape.
+    segments : int
+        Segments of a full circle for cylinders and spheres (sharp workpieces).
+    """
+
+    shape: CsgNode
+    round: Optional[_PositiveFloat] = None
+    max_edge: Optional[_PositiveFloat] = None
+    segments: Annotated[int, Field(strict=True, ge=8, le=1024)] = 64
