@@ -108,7 +108,8 @@ def clean_mesh(mesh, name: str, key: str = "mesh.path"):
         trimesh.repair.fix_winding(mesh)
         if not mesh.is_winding_consistent:
             raise MeshError(key, f"{name}: the triangles' orientation cannot be made consistent (a non-orientable surface)")
-    volume = float(mesh.volume)
+    with np.errstate(invalid="ignore", divide="ignore"):  # trimesh divides by the volume
+        volume = float(mesh.volume)
     if volume < 0:
         mesh.invert()
         volume = -volume

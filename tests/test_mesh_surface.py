@@ -1,0 +1,167 @@
+"""MeshSurface geometry: closest points, retraction, the Phong normal field and its derivative."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from graspplan.contacts import ContactModel
+from graspplan.problem import ContactTemplate, Problem
+from graspplan.quality import get
+from graspplan.surfaces import Ellipsoid, riemannian_gradient
+from graspplan.surfaces.mesh import MeshSurface, closest_points_on_triangles
+from graspplan.surfaces.mesh_loading import clean_mesh
+
+from mesh_fixtures import ellipsoid_mesh, sphere_mesh, surface
+
+
+@pytest.fixture(scope="module")
+def ellipsoid_surface():
+    return surface(ellipsoid_mesh(subdivisions=4))
+
+
+def test_closest_points_on_triangles_match_trimesh():
+    rng = np.random.default_rng(1)
+    triangles = rng.normal(size=(5000, 3, 3))
+    points = 2.0 * rng.normal(size=(5000, 3))
+    ours = closest_points_on_triangles(triangles, points)
+    theirs = trimesh.triangles.closest_point(triangles, points)
+    assert np.max(np.abs(ours - theirs)) < 1e-12
+
+
+def test_retraction_is_the_exact_closest_point(ellipsoid_surface):
+    """Local (hinted) and global projections agree with trimesh's closest point, to 1e-9 of the size."""
+    s = ellipsoid_surface
+    rng = np.random.default_rng(2)
+    start = s.random(rng, 200)
+    size = s.size
+    for scale in (1e-4, 1e-2, 0.1, 0.25):
+        moved = start.points + scale * size * rng.normal(size=(200, 3))
+        local = s.project(moved, hint=start.hint)
+        reference, distance, _ = trimesh.proximity.closest_point(s.mesh, moved)
+        ours = np.linalg.norm(local.points - moved, axis=1)
+        assert np.max(np.abs(ours - distance)) <= 1e-9 * size
+        # the projected point lies on the mesh: its own distance to the mesh is zero
+        _, residual, _ = trimesh.proximity.closest_point(s.mesh, local.points)
+        assert np.max(residual) <= 1e-9 * size
+        glob = s.project(moved)
+        assert np.max(np.abs(np.linalg.norm(glob.points - moved, axis=1) - distance)) <= 1e-9 * size
+
+
+def test_projection_is_idempotent_and_deterministic(ellipsoid_surface):
+    s = ellipsoid_surface
+    rng = np.random.default_rng(3)
+    sample = s.random(rng, 50)
+    again = s.project(sample.points, hint=sample.hint)
+    assert np.max(np.linalg.norm(again.points - sample.points, axis=1)) <= 1e-12 * s.size
+    assert np.allclose(again.normals, sample.normals, atol=1e-9)
+    a = s.random(np.random.default_rng(7), 10)
+    b = s.random(np.random.default_rng(7), 10)
+    assert np.array_equal(a.points, b.points) and np.array_equal(a.hint, b.hint)
+    moved = sample.points + 0.05 * rng.normal(size=sample.points.shape)
+    first, second = s.project(moved, hint=sample.hint), s.project(moved, hint=sample.hint)
+    assert np.array_equal(first.points, second.points) and np.array_equal(first.hint, second.hint)
+
+
+def test_normal_field_is_unit_outward_and_continuous(ellipsoid_surface):
+    s = ellipsoid_surface
+    sample = s.random(np.random.default_rng(4), 500)
+    assert np.allclose(np.linalg.norm(sample.normals, axis=1), 1.0)
+    assert np.all(np.sum(sample.normals * sample.tangent_normals, axis=1) > 0.5)
+    # across a shared edge: the two faces give the same normal at the edge's midpoint
+    mesh = s.mesh
+    pairs = np.asarray(mesh.face_adjacency)[:300]
+    edges = np.asarray(mesh.face_adjacency_edges)[:300]
+    midpoints = mesh.vertices[edges].mean(axis=1)
+    left = s.at_faces(midpoints, pairs[:, 0])
+    right = s.at_faces(midpoints, pairs[:, 1])
+    assert np.max(np.linalg.norm(left.normals - right.normals, axis=1)) < 1e-12
+
+
+def test_normal_derivative_matches_finite_differences(ellipsoid_surface):
+    """``Dn v`` is the change of the reported normal along v followed by the retraction."""
+    s = ellipsoid_surface
+    rng = np.random.default_rng(5)
+    sample = s.random(rng, 100)
+    h = 1e-6 * s.size
+    worst = 0.0
+    for v in (rng.normal(size=(100, 3)), np.cross(sample.tangent_normals, rng.normal(size=(100, 3)))):
+        v = v / np.linalg.norm(v, axis=1, keepdims=True)
+        plus = s.project(sample.points + h * v, hint=sample.hint)
+        minus = s.project(sample.points - h * v, hint=sample.hint)
+        inside = (plus.hint == sample.hint) & (minus.hint == sample.hint)
+        assert inside.mean() > 0.9
+        numeric = (plus.normals - minus.normals) / (2 * h)
+        analytic = np.einsum("kab,kb->ka", sample.shape, v)
+        error = np.linalg.norm(numeric - analytic, axis=1)[inside]
+        worst = max(worst, float(np.max(error / (np.linalg.norm(analytic, axis=1)[inside] + 1e-12 / s.size))))
+    assert worst < 1e-5
+    # zero on the plane's normal, and its image is tangent to the reported normal
+    assert np.max(np.abs(np.einsum("kab,kb->ka", sample.shape, sample.tangent_normals))) < 1e-12
+    assert np.max(np.abs(np.einsum("ka,kab->kb", sample.normals, sample.shape))) < 1e-12
+
+
+def test_riemannian_gradient_is_the_derivative_along_the_surface(ellipsoid_surface):
+    """Chain rule: g . v equals the derivative of f(p, n(p)) along v followed by the retraction."""
+    s = ellipsoid_surface
+    rng = np.random.default_rng(6)
+    sample = s.random(rng, 40)
+    a, b = rng.normal(size=(40, 3)), rng.normal(size=(40, 3))
+
+    def f(x):
+        return np.sum(a * x.points, axis=1) + np.sum(b * x.normals, axis=1) + np.sum(x.points**2, axis=1) / s.size
+
+    grad_p = a + 2 * sample.points / s.size
+    gradient = riemannian_gradient(sample, grad_p, b)
+    assert np.max(np.abs(np.sum(gradient * sample.tangent_normals, axis=1))) < 1e-12
+    h = 1e-6 * s.size
+    v = rng.normal(size=(40, 3))
+    numeric = (f(s.project(sample.points + h * v, sample.hint)) - f(s.project(sample.points - h * v, sample.hint))) / (2 * h)
+    analytic = np.sum(gradient * v, axis=1)
+    assert np.median(np.abs(numeric - analytic) / (np.abs(analytic) + 1e-9)) < 1e-6
+
+
+def test_normal_field_approximates_the_exact_ellipsoid(ellipsoid_surface):
+    """Against the closed form: normals within the mesh resolution, Dn within a few per cent."""
+    s = ellipsoid_surface
+    exact = Ellipsoid([1.0, 1.0, 3.0])
+    sample = s.random(np.random.default_rng(8), 300)
+    reference = exact.project(sample.points)
+    assert np.max(np.linalg.norm(sample.normals - reference.normals, axis=1)) < 0.02
+    v = np.cross(reference.normals, np.random.default_rng(9).normal(size=(300, 3)))
+    ours = np.einsum("kab,kb->ka", sample.shape, v)
+    theirs = np.einsum("kab,kb->ka", reference.shape, v)
+    relative = np.linalg.norm(ours - theirs, axis=1) / np.linalg.norm(theirs, axis=1)
+    assert np.median(relative) < 0.1
+
+
+def test_random_points_are_uniform_by_area():
+    box = clean_mesh(trimesh.creation.box(extents=(1.0, 2.0, 3.0)).subdivide().subdivide(), "box")
+    s = MeshSurface(box)
+    sample = s.random(np.random.default_rng(10), 40000)
+    axis = np.argmax(np.abs(s.face_normals[sample.hint]), axis=1)
+    fractions = np.bincount(axis, minlength=3) / len(axis)
+    assert np.allclose(fractions, [12 / 22, 6 / 22, 4 / 22], atol=0.01)  # faces normal to x, y, z
+    on_surface = trimesh.proximity.closest_point(box, sample.points)[1]
+    assert np.max(on_surface) < 1e-12
+
+
+def test_centre_of_mass_and_size_come_from_the_volume():
+    center = np.array([3.0, -1.0, 2.0])
+    s = surface(sphere_mesh(radius=2.0, subdivisions=4, center=center))
+    assert np.allclose(s.center_of_mass, center, atol=1e-9)
+    assert s.size == pytest.approx(2.0, rel=1e-2)
+    job_template = ContactTemplate(
+        (ContactModel.PCWF,) * 2, np.full(2, 0.5), np.zeros(2), s.size, (0, 0)
+    )
+    problem = Problem(s, get("simplified_analytic_center"), job_template)
+    sample = s.project(center + np.array([[2.0, 0, 0], [-2.0, 0, 0]]))
+    contacts = problem.contacts(sample)
+    assert np.allclose(contacts.points, sample.points - center)
+    assert problem.evaluate(sample).value < 1e-6  # antipodal about the centre of mass
+
+
+def test_project_refuses_non_finite_points(ellipsoid_surface):
+    from graspplan.errors import SurfaceError
+
+    with pytest.raises(SurfaceError):
+        ellipsoid_surface.project(np.array([[np.nan, 0.0, 0.0]]))
