@@ -7,29 +7,21 @@ is one line on stderr and exit code 2, and no output file is written.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
 
 import typer
 
-from graspplan.errors import GraspplanError
+from graspplan.export import export_object
+from graspplan.spec import load_job
+
+from .common import guarded
 
 
 def export(
-    job: Annotated[Path, typer.Argument(help="Job file (YAML) whose object is exported.")],
-    output: Annotated[
-        Path, typer.Option("--output", "-o", help="Mesh file to write; the format follows the suffix (.stl .obj .ply .off .glb).")
-    ],
-    resolution: Annotated[
-        int, typer.Option(min=0, max=7, help="Tessellation level for parametric surfaces (20 * 4**N triangles).")
-    ] = 5,
+    job: Path = typer.Argument(..., help="Job file (YAML) whose object is exported."),
+    output: Path = typer.Option(..., "-o", "--output", help="Mesh file to write; the format follows the suffix (.stl .obj .ply .off .glb)."),
+    resolution: int = typer.Option(5, min=0, max=7, help="Tessellation level of parametric surfaces (20 * 4**N triangles)."),
 ) -> None:
     """Export the job's object (mesh, CSG workpiece or parametric surface) as a triangle mesh file."""
-    from graspplan.export import export_object
-    from graspplan.spec import load_job
-
-    try:
+    with guarded():
         written = export_object(load_job(job), output, str(job), job.parent, resolution)
-    except GraspplanError as error:
-        typer.echo(f"error: {error}", err=True)
-        raise typer.Exit(2) from None
     typer.echo(f"wrote {written}", err=True)

@@ -2,30 +2,18 @@
 
 import pytest
 import trimesh
-import typer
 import yaml
 from typer.testing import CliRunner
 
-from graspplan.cli.export import export
+from graspplan.cli.main import app
 
 from mesh_fixtures import sphere_mesh, write
 
 BASE = {"contacts": {"count": 3, "model": "pcwf", "mu": 0.5}, "quality": "simplified_analytic_center"}
 
 
-def application():
-    """The registered command as the main application has it (the lead's ``cli/main.py`` adds it)."""
-    try:
-        from graspplan.cli.main import app
-    except ImportError:
-        app = typer.Typer()
-        app.command("export")(export)
-        app.command("unused", hidden=True)(lambda: None)  # two commands: Typer keeps the name
-    return app
-
-
 def run(*args):
-    return CliRunner().invoke(application(), ["export", *map(str, args)])
+    return CliRunner().invoke(app, ["export", *map(str, args)])
 
 
 def test_export_writes_the_workpiece(tmp_path):
