@@ -165,3 +165,20 @@ def test_project_refuses_non_finite_points(ellipsoid_surface):
 
     with pytest.raises(SurfaceError):
         ellipsoid_surface.project(np.array([[np.nan, 0.0, 0.0]]))
+
+
+def test_retraction_is_exact_on_a_cad_mesh_with_sliver_triangles():
+    """The gear (long thin triangles next to small ones): the local search still finds the closest point."""
+    from pathlib import Path
+
+    from graspplan.mesh_spec import SmoothingSpec
+    from graspplan.surfaces.mesh_loading import load_mesh
+
+    gear = MeshSurface(load_mesh(Path(__file__).parent.parent / "meshes" / "gearwheel.stl", smoothing=SmoothingSpec(method="none")))
+    rng = np.random.default_rng(12)
+    start = gear.random(rng, 300)
+    for scale in (1e-3, 0.05, 0.25):
+        moved = start.points + scale * gear.size * rng.normal(size=(300, 3))
+        local = gear.project(moved, hint=start.hint)
+        _, distance, _ = trimesh.proximity.closest_point(gear.mesh, moved)
+        assert np.max(np.abs(np.linalg.norm(local.points - moved, axis=1) - distance)) <= 1e-9 * gear.size

@@ -20,9 +20,9 @@ are the face normals and ``Dn v`` is the exact change of the reported normal alo
 displacement ``v`` followed by the retraction (as long as the point stays in its triangle).
 
 Retraction. The closest point on the mesh, found exactly: a bound ``d`` from the triangle of the
-previous position (the hint) and its three neighbours, then every triangle whose bounding box
-meets the cube ``x +- d`` (an R-tree query: a superset of the triangles within distance ``d``),
-then the nearest of those. Without a hint, trimesh's global query. Ties go to the lowest triangle
+previous position (the hint) and its three neighbours, then every triangle that can lie within
+``d`` (a KD-tree query on the triangles' centroids with radius ``d`` plus the largest triangle
+radius, plus any unusually large triangles), then the nearest of those. Without a hint, trimesh's global query. Ties go to the lowest triangle
 index, so results are deterministic.
 """
 
@@ -35,53 +35,58 @@ from .base import Surface, SurfaceSample
 from .mesh_loading import corner_normal_alignment
 
 
-def closest_points_on_triangles(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Closest point of each triangle to its point (Ericson's region tests, vectorised).
+def pack_triangles(triangles: np.ndarray) -> np.ndarray:
+    """Per-triangle constants of :func:`closest_points_packed`, one row each: (n, 34) float.
 
-    Parameters
-    ----------
-    triangles : (n, 3, 3) float
-    points : (n, 3) float
-
-    Returns
-    -------
-    (n, 3) float
+    Columns: corner a (3), edges ``e0 = b - a`` and ``e1 = c - a`` (6), ``e0.e0``, ``e0.e1``,
+    ``e1.e1``, the inverse Gram determinant (4), then the three edges as start points (9),
+    directions (9) and squared lengths (3). Packing lets one gather fetch everything.
     """
+    triangles = np.asarray(triangles, dtype=float)
     a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
-    ab, ac, ap = b - a, c - a, points - a
-    d1 = np.einsum("ij,ij->i", ab, ap)
-    d2 = np.einsum("ij,ij->i", ac, ap)
-    bp = points - b
-    d3 = np.einsum("ij,ij->i", ab, bp)
-    d4 = np.einsum("ij,ij->i", ac, bp)
-    cp = points - c
-    d5 = np.einsum("ij,ij->i", ab, cp)
-    d6 = np.einsum("ij,ij->i", ac, cp)
-    va = d3 * d6 - d5 * d4
-    vb = d5 * d2 - d1 * d6
-    vc = d1 * d4 - d3 * d2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        denominator = 1.0 / (va + vb + vc)
-        v_inside = vb * denominator
-        w_inside = vc * denominator
-        t_ab = d1 / (d1 - d3)
-        t_ac = d2 / (d2 - d6)
-        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-    result = a + v_inside[:, None] * ab + w_inside[:, None] * ac
-    # later assignments take precedence: regions are disjoint, order as in Ericson
-    on_bc = (va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0)
-    result = np.where(on_bc[:, None], b + t_bc[:, None] * (c - b), result)
-    on_ac = (vb <= 0) & (d2 >= 0) & (d6 <= 0)
-    result = np.where(on_ac[:, None], a + t_ac[:, None] * ac, result)
-    on_ab = (vc <= 0) & (d1 >= 0) & (d3 <= 0)
-    result = np.where(on_ab[:, None], a + t_ab[:, None] * ab, result)
-    at_c = (d6 >= 0) & (d5 <= d6)
-    result = np.where(at_c[:, None], c, result)
-    at_b = (d3 >= 0) & (d4 <= d3)
-    result = np.where(at_b[:, None], b, result)
-    at_a = (d1 <= 0) & (d2 <= 0)
-    result = np.where(at_a[:, None], a, result)
-    return result
+    e0, e1 = b - a, c - a
+    d00, d01, d11 = np.sum(e0 * e0, axis=1), np.sum(e0 * e1, axis=1), np.sum(e1 * e1, axis=1)
+    with np.errstate(divide="ignore"):
+        inverse = 1.0 / (d00 * d11 - d01 * d01)
+    directions = np.stack([b - a, c - b, a - c], axis=1)
+    lengths = np.sum(directions * directions, axis=2)
+    n = len(triangles)
+    return np.concatenate(
+        [a, e0, e1, np.stack([d00, d01, d11, inverse], axis=1), triangles.reshape(n, 9), directions.reshape(n, 9), lengths],
+        axis=1,
+    )
+
+
+def closest_points_packed(rows: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Closest point of each packed triangle (rows of :func:`pack_triangles`) to its point.
+
+    The projection onto the triangle's plane where it falls inside the triangle, else the
+    nearest of the closest points on the three edges. (n, 34), (n, 3) -> (n, 3).
+    """
+    a, e0, e1 = rows[:, 0:3], rows[:, 3:6], rows[:, 6:9]
+    v = points - a
+    d20 = (v * e0).sum(axis=1)
+    d21 = (v * e1).sum(axis=1)
+    s = (rows[:, 11] * d20 - rows[:, 10] * d21) * rows[:, 12]
+    t = (rows[:, 9] * d21 - rows[:, 10] * d20) * rows[:, 12]
+    inside = (s >= 0.0) & (t >= 0.0) & (s + t <= 1.0)
+    result = a + s[:, None] * e0 + t[:, None] * e1
+    if inside.all():
+        return result
+    n = len(rows)
+    starts = rows[:, 13:22].reshape(n, 3, 3)
+    directions = rows[:, 22:31].reshape(n, 3, 3)
+    offset = points[:, None, :] - starts
+    u = np.minimum(np.maximum((offset * directions).sum(axis=2) / rows[:, 31:34], 0.0), 1.0)
+    on_edges = starts + u[:, :, None] * directions
+    nearest = ((on_edges - points[:, None, :]) ** 2).sum(axis=2).argmin(axis=1)
+    edge_points = on_edges[np.arange(n), nearest]
+    return np.where(inside[:, None], result, edge_points)
+
+
+def closest_points_on_triangles(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Closest point of each triangle (n, 3, 3) to its point (n, 3): (n, 3)."""
+    return closest_points_packed(pack_triangles(triangles), np.asarray(points, dtype=float))
 
 
 class MeshSurface(Surface):
@@ -124,10 +129,25 @@ class MeshSurface(Surface):
         opposite = np.stack([c - b, a - c, b - a], axis=1)
         self.weight_gradients = np.cross(self.face_normals[:, None, :], opposite) / twice_area[:, None, None]
         self.cumulative_area = np.cumsum(0.5 * twice_area)
+        # b_i(p) = g_i . p + o_i, with b_0 = 0 on the edge (b, c), b_1 on (c, a), b_2 on (a, b)
+        offsets = -np.einsum("fij,fij->fi", self.weight_gradients, np.stack([b, c, a], axis=1))
+        normal_gradients = np.einsum("fia,fib->fab", self.corner_normals, self.weight_gradients)
+        count = len(self.faces)
+        self.geometry_rows = np.concatenate(
+            [
+                self.weight_gradients.reshape(count, 9),
+                offsets,
+                self.corner_normals.reshape(count, 9),
+                normal_gradients.reshape(count, 9),
+                self.face_normals,
+            ],
+            axis=1,
+        )
         self.neighbours = self._edge_neighbours(mesh)
         self._center = np.asarray(mesh.center_mass, dtype=float)
         self._size = float(np.max(np.linalg.norm(self.vertices - self._center, axis=1)))
-        self._tree = None
+        self.packed = pack_triangles(self.triangles)
+        self._index = None
 
     @staticmethod
     def _edge_neighbours(mesh) -> np.ndarray:
@@ -177,36 +197,67 @@ class MeshSurface(Surface):
         closest, _, faces = self.mesh.nearest.on_surface(points)
         return np.asarray(closest, dtype=float), np.asarray(faces, dtype=np.int64)
 
-    @property
-    def tree(self):
-        """R-tree of the triangles' bounding boxes (trimesh's, built on first use)."""
-        if self._tree is None:
-            self._tree = self.mesh.triangles_tree
-        return self._tree
+    def _search_index(self):
+        """KD-tree of the centroids of the ordinary triangles, their largest radius, the large ones.
 
-    def local_closest(self, points, hint):
-        """Exact closest points, searched from the hint triangles: ``(closest (k, 3), faces (k,))``."""
+        A triangle lies within its circumradius-like radius ``r_f`` (largest centroid-to-corner
+        distance) of its centroid, so every triangle within distance d of x is either a large
+        one (``r_f`` above four times the median, always searched) or has its centroid within
+        ``d + r_small`` of x.
+        """
+        if self._index is None:
+            from scipy.spatial import cKDTree
+
+            centroids = self.triangles.mean(axis=1)
+            radius = np.max(np.linalg.norm(self.triangles - centroids[:, None, :], axis=2), axis=1)
+            large = radius > 4.0 * np.median(radius)
+            ordinary = np.flatnonzero(~large)
+            tree = cKDTree(centroids[ordinary])
+            self._index = (tree, ordinary, float(radius[ordinary].max()), np.flatnonzero(large))
+        return self._index
+
+    def step(self, sample: SurfaceSample, tangent) -> SurfaceSample:
+        """Move along (k, 3) vectors and retract; ``|tangent|`` bounds the distance to the mesh."""
+        tangent = np.asarray(tangent, dtype=float)
+        points = sample.points + tangent
+        if sample.hint is None or not np.all(np.isfinite(points)):
+            return self.project(points, sample.hint)
+        bound = np.sqrt((tangent * tangent).sum(axis=1))
+        _, _, reach, _ = self._search_index()
+        if bound.max() > 2.0 * reach:  # a long step: a tighter bound from the hint triangles pays
+            return self.project(points, sample.hint)
+        return self.at_faces(*self.local_closest(points, sample.hint, bound))
+
+    def local_closest(self, points, hint, bound=None):
+        """Exact closest points, searched from the hint triangles: ``(closest (k, 3), faces (k,))``.
+
+        ``bound`` (k,) bounds the distance from each point to the mesh; by default it comes
+        from the hint triangle and its three neighbours. The candidates are then every
+        triangle that can lie within the bound (see :meth:`_search_index`), and the nearest
+        candidate wins (lowest index on ties).
+        """
         k = len(points)
-        near = np.concatenate([hint[:, None], self.neighbours[hint]], axis=1)  # (k, 4)
-        flat = near.ravel()
-        repeated = np.repeat(points, near.shape[1], axis=0)
-        candidates = closest_points_on_triangles(self.triangles[flat], repeated)
-        bound = np.sqrt(np.min(np.sum((candidates - repeated) ** 2, axis=1).reshape(k, -1), axis=1))
-        pad = 1e-9 * self._size
-        owners, faces = [], []
-        for i in range(k):
-            low = points[i] - bound[i] - pad
-            high = points[i] + bound[i] + pad
-            found = np.fromiter(self.tree.intersection(np.concatenate([low, high])), dtype=np.int64)
-            owners.append(np.full(len(found), i))
-            faces.append(found)
-        owners = np.concatenate(owners)
-        faces = np.concatenate(faces)
-        closest = closest_points_on_triangles(self.triangles[faces], points[owners])
-        distance = np.sum((closest - points[owners]) ** 2, axis=1)
+        if bound is None:
+            near = np.concatenate([hint[:, None], self.neighbours[hint]], axis=1).ravel()  # (4k,)
+            repeated = np.repeat(points, 4, axis=0)
+            candidates = closest_points_packed(self.packed[near], repeated)
+            bound = np.sqrt(((candidates - repeated) ** 2).sum(axis=1).reshape(k, 4).min(axis=1))
+        tree, ordinary, reach, large = self._search_index()
+        found = tree.query_ball_point(points, bound + reach + 1e-9 * self._size, return_sorted=False)
+        counts = np.array([len(f) for f in found])
+        faces = ordinary[np.concatenate(found).astype(np.int64)] if counts.sum() else np.zeros(0, np.int64)
+        owners = np.repeat(np.arange(k), counts)
+        if len(large):
+            faces = np.concatenate([faces, np.tile(large, k)])
+            owners = np.concatenate([owners, np.repeat(np.arange(k), len(large))])
+        closest = closest_points_packed(self.packed[faces], points[owners])
+        distance = ((closest - points[owners]) ** 2).sum(axis=1)
         order = np.lexsort((faces, distance, owners))  # per point: nearest, then lowest index
-        first = order[np.r_[True, owners[order][1:] != owners[order][:-1]]]
-        if len(first) != k:  # pragma: no cover - the hint triangle itself is always found
+        sorted_owners = owners[order]
+        starts = np.ones(len(order), dtype=bool)
+        starts[1:] = sorted_owners[1:] != sorted_owners[:-1]
+        first = order[starts]
+        if len(first) != k:  # pragma: no cover - the triangle giving the bound is always found
             return self.global_closest(points)
         return closest[first], faces[first]
 
@@ -220,20 +271,16 @@ class MeshSurface(Surface):
         faces : (k,) int
         """
         faces = np.asarray(faces, dtype=np.int64)
-        gradients = self.weight_gradients[faces]  # (k, 3, 3): row i = grad b_i
-        corners = self.triangles[faces]
-        weights = np.empty((len(faces), 3))
-        weights[:, 0] = np.einsum("ij,ij->i", gradients[:, 0], points - corners[:, 1])
-        weights[:, 1] = np.einsum("ij,ij->i", gradients[:, 1], points - corners[:, 2])
-        weights[:, 2] = 1.0 - weights[:, 0] - weights[:, 1]
-        normals_at_corners = self.corner_normals[faces]
-        blended = np.einsum("ki,kia->ka", weights, normals_at_corners)
-        length = np.linalg.norm(blended, axis=1)
+        rows = self.geometry_rows[faces]
+        k = len(faces)
+        gradients = rows[:, 0:9].reshape(k, 3, 3)  # row i = grad b_i
+        weights = (gradients @ points[:, :, None])[:, :, 0] + rows[:, 9:12]
+        blended = (weights[:, None, :] @ rows[:, 12:21].reshape(k, 3, 3))[:, 0, :]
+        length = np.sqrt((blended * blended).sum(axis=1))
         normals = blended / length[:, None]
-        derivative = np.einsum("kia,kib->kab", normals_at_corners, gradients)  # dm/dp
-        projector = np.eye(3)[None] - normals[:, :, None] * normals[:, None, :]
-        shape = projector @ derivative / length[:, None, None]
-        return SurfaceSample(points, normals, shape, None, faces, self.face_normals[faces])
+        derivative = rows[:, 21:30].reshape(k, 3, 3)  # dm/dp = sum_i N_i grad b_i^T
+        shape = (derivative - normals[:, :, None] * (normals[:, None, :] @ derivative)) / length[:, None, None]
+        return SurfaceSample(points, normals, shape, None, faces, rows[:, 30:33])
 
     def random(self, rng: np.random.Generator, count: int) -> SurfaceSample:
         """Uniform by area: a triangle with probability proportional to its area, then a uniform
