@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from . import evaluate, optimize, verify
+from . import evaluate, export, optimize, verify
 
 app = typer.Typer(
     name="graspplan",
@@ -28,6 +28,7 @@ def _root() -> None:
 app.command("optimize")(optimize.optimize)
 app.command("evaluate")(evaluate.evaluate)
 app.command("verify")(verify.verify)
+app.command("export")(export.export)
 
 
 def main() -> None:
