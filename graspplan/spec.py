@@ -17,6 +17,7 @@ from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, Validation
 from pydantic.dataclasses import dataclass
 
 from .errors import SpecError
+from .servo.spec import ServoSpec
 
 _CONFIG = ConfigDict(extra="forbid")
 
@@ -134,6 +135,7 @@ class Job:
     torque_scale: TorqueScale = "auto"
     search: SearchSpec = SearchSpec()
     output: OutputSpec = OutputSpec()
+    servo: Optional[ServoSpec] = None
 
 
 _JOB = TypeAdapter(Job)
