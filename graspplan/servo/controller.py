@@ -26,7 +26,8 @@ import numpy as np
 
 from ..contacts import ContactSet
 from ..quality.simplified import SimplifiedAnalyticCenter
-from .kinematics import ContactForms, contact_forms, coordinate_gradient, contact_rates, contact_rotation3, rolling_velocity
+from ..surfaces import Sphere
+from .kinematics import ContactForms, chart_forms, contact_forms, coordinate_gradient, sphere_pair_forms, contact_rates, contact_rotation3, rolling_velocity
 
 # Levi-Civita symbol: cross products of (k, 3) rows as one einsum (a few times faster than
 # stacking components, which matters in the 1 kHz loop)
@@ -38,6 +39,11 @@ _EPSILON[0, 2, 1] = _EPSILON[2, 1, 0] = _EPSILON[1, 0, 2] = -1.0
 def cross(a, b):
     """Row-wise cross product of (k, 3) arrays."""
     return np.einsum("ijk,nj,nk->ni", _EPSILON, a, b)
+
+
+def cross_vector(a, b):
+    """``a x b_n`` for one (3,) vector a and (k, 3) rows b."""
+    return np.einsum("ijk,j,nk->ni", _EPSILON, a, b)
 
 
 @dataclass
@@ -91,6 +97,8 @@ class Command:
         Contact points in the palm frame.
     frames : (k, 3, 3) float
         The L_f axes in the palm frame (columns x_f, y_f, z_f = inward object normal).
+    turn : (k, 2, 2) float
+        ``R_psi``.
     obj, tip : ContactForms
         Object and fingertip geometry at the contacts.
     """
@@ -104,6 +112,7 @@ class Command:
     push: np.ndarray
     contact: np.ndarray
     frames: np.ndarray
+    turn: np.ndarray
     obj: ContactForms
     tip: ContactForms
 
@@ -128,9 +137,18 @@ class ServoSystem:
         lambda of ``alpha_o_dot = -lambda grad g3``.
     desired, compliance, stiffness : (k,) float, float, float, optional
         The force term (None for none).
+    generic : bool
+        Evaluate the geometry through the charts (``chart_forms``) and ``Surface.coordinate_gradient``
+        even for spheres: the reference path the closed forms are checked and timed against.
     """
 
-    def __init__(self, surface, fingertip, contacts: ContactSet, gain: float, desired=None, compliance=0.0, stiffness=0.0):
+    def __init__(
+        self, surface, fingertip, contacts: ContactSet, gain: float, desired=None, compliance=0.0, stiffness=0.0,
+        generic: bool = False,
+    ):
+        self.generic = bool(generic)
+        self.forms = chart_forms if generic else contact_forms
+        self.spheres = not generic and isinstance(surface, Sphere) and isinstance(fingertip, Sphere)
         self.surface = surface
         self.fingertip = fingertip
         self.template = contacts
@@ -144,32 +162,39 @@ class ServoSystem:
     def quality_gradient(self, object_coords, obj: ContactForms | None = None):
         """``(g3, grad g3 in (u, v) (k, 2))`` through simplified_analytic_center and the chart."""
         if obj is None:
-            obj = contact_forms(self.surface, object_coords, "object")
+            obj = self.forms(self.surface, object_coords, "object")
         t = self.template
         contacts = ContactSet.trusted(obj.points - self.center, obj.normals, t.models, t.mu, t.torsion_mu, t.torque_scale)
         evaluation = self.quality.evaluate(contacts)
-        gradient = coordinate_gradient(obj, evaluation.grad_points, evaluation.grad_normals)
+        if self.generic:
+            gradient = self.surface.coordinate_gradient(object_coords, evaluation.grad_points, evaluation.grad_normals)
+        else:
+            gradient = coordinate_gradient(obj, evaluation.grad_points, evaluation.grad_normals)
         return evaluation.value, gradient
 
     def command(self, state: ServoState, rotation, position, velocity, angular) -> Command:
         """Eq. (22) at ``state`` with the object at pose (rotation, position) moving with the
         hybrid twist (velocity, angular)."""
-        obj = contact_forms(self.surface, state.object_coords, "object")
-        tip = contact_forms(self.fingertip, state.finger_coords, "fingertip")
+        if self.spheres:
+            obj, tip = sphere_pair_forms(self.surface.radius, self.fingertip.radius, state.object_coords, state.finger_coords)
+        else:
+            obj = self.forms(self.surface, state.object_coords, "object")
+            tip = self.forms(self.fingertip, state.finger_coords, "fingertip")
         g3, gradient = self.quality_gradient(state.object_coords, obj)
         rates = -self.gain * gradient
-        rolling = rolling_velocity(obj, tip, state.angle, rates)
-        frames = rotation @ obj.frames @ contact_rotation3(state.angle)
+        turn = contact_rotation3(state.angle)
+        rolling = rolling_velocity(obj, tip, state.angle, rates, turn[:, :2, :2])
+        frames = rotation @ obj.frames @ turn
         omega_r = np.einsum("kij,kj->ki", frames[:, :, :2], rolling)
         contact = position + obj.points @ rotation.T
         lever = state.finger_position - position
         angular_f = angular + omega_r
-        linear_f = velocity + cross(np.broadcast_to(angular, lever.shape), lever) + cross(omega_r, state.finger_position - contact)
+        linear_f = velocity + cross_vector(angular, lever) + cross(omega_r, state.finger_position - contact)
         if self.desired is None:
             push = np.zeros_like(linear_f)
         else:
             push = (self.compliance * (self.desired - state.force))[:, None] * frames[:, :, 2]
-        return Command(g3, gradient, rates, rolling, angular_f, linear_f, push, contact, frames, obj, tip)
+        return Command(g3, gradient, rates, rolling, angular_f, linear_f, push, contact, frames, turn[:, :2, :2], obj, tip)
 
     def plant(self, state: ServoState, command: Command, position, velocity, angular):
         """Contact rates from the fingers' actual motion (Montana's forward equations).
@@ -182,15 +207,15 @@ class ServoSystem:
             command.linear
             + cross(command.angular, contact - state.finger_position)
             - velocity
-            - cross(np.broadcast_to(angular, contact.shape), contact - position)
+            - cross_vector(angular, contact - position)
         )
         frames = command.frames
         twist = np.concatenate(
             [np.einsum("kai,ka->ki", frames, slip), np.einsum("kai,ka->ki", frames, omega)], axis=1
         )
-        object_rates, finger_rates, angle_rate = contact_rates(command.obj, command.tip, state.angle, twist)
+        object_rates, finger_rates, angle_rate = contact_rates(command.obj, command.tip, state.angle, twist, command.turn)
         if self.desired is None:
             force_rate = np.zeros_like(state.force)
         else:
-            force_rate = self.stiffness * np.sum(command.push * frames[:, :, 2], axis=1)
+            force_rate = self.stiffness * (command.push * frames[:, :, 2]).sum(axis=1)
         return object_rates, finger_rates, angle_rate, force_rate

@@ -104,7 +104,7 @@ def chart_forms(surface, coords, which: str = "surface") -> ContactForms:
     X, Xu, Xv, Xuu, Xuv, _ = surface.chart(coords)
     area = np.linalg.norm(cross(Xu, Xv), axis=1)
     bad = ~(area >= CHART_LIMIT * surface.size**2)
-    if np.any(bad):
+    if bad.any():
         raise _pole_error(coords, bad, which)
     sample = surface.at_coords(coords)
     n = sample.normals
@@ -122,45 +122,87 @@ def chart_forms(surface, coords, which: str = "surface") -> ContactForms:
     return ContactForms(X, frames, jacobian, metric, curvature, torsion)
 
 
-def sphere_forms(radius: float, coords, which: str = "surface") -> ContactForms:
+def sphere_forms(radius: float, coords, which: str = "surface", check: bool = True) -> ContactForms:
     """:func:`contact_forms` of a sphere of radius R in closed form (the servo loop's fast path).
 
     ``x = (-su cv, -su sv, cu)``, ``y = (sv, -cv, 0)``, ``n = (cu cv, cu sv, su)``,
-    ``M = diag(R, -R cu)``, ``K = I / R``, ``T = (0, -tan u / R)``.
+    ``M = diag(R, -R cu)``, ``K = I / R``, ``T = (0, -tan u / R)``. ``radius`` may be one per row;
+    ``check=False`` skips the pole check (done by the caller).
     """
     coords = np.asarray(coords, dtype=float)
-    u, v = coords[:, 0], coords[:, 1]
-    cu, su, cv, sv = np.cos(u), np.sin(u), np.cos(v), np.sin(v)
-    bad = ~(np.abs(cu) >= CHART_LIMIT)
-    if np.any(bad):
-        raise _pole_error(coords, bad, which)
-    k = len(u)
-    R = float(radius)
+    cosine, sine = np.cos(coords), np.sin(coords)
+    cu, su = cosine[:, 0], sine[:, 0]
+    if check and not (np.abs(cu) >= CHART_LIMIT).all():
+        raise _pole_error(coords, ~(np.abs(cu) >= CHART_LIMIT), which)
+    k = len(cu)
+    scalar = np.ndim(radius) == 0
+    R = float(radius) if scalar else np.asarray(radius, dtype=float)
+    Rc = R if scalar else R[:, None]
+    ring = np.empty((k, 2))  # (cv, sv)
+    ring[:, 0], ring[:, 1] = cosine[:, 1], sine[:, 1]
     frames = np.empty((k, 3, 3))
-    frames[:, 0, 0], frames[:, 1, 0], frames[:, 2, 0] = -su * cv, -su * sv, cu
-    frames[:, 0, 1], frames[:, 1, 1], frames[:, 2, 1] = sv, -cv, 0.0
-    frames[:, 0, 2], frames[:, 1, 2], frames[:, 2, 2] = cu * cv, cu * sv, su
-    points = R * frames[:, :, 2]
+    frames[:, :2, 0] = -su[:, None] * ring
+    frames[:, 2, 0] = cu
+    frames[:, 0, 1], frames[:, 1, 1], frames[:, 2, 1] = ring[:, 1], -ring[:, 0], 0.0
+    frames[:, :2, 2] = cu[:, None] * ring
+    frames[:, 2, 2] = su
+    points = Rc * frames[:, :, 2]
     jacobian = np.empty((k, 3, 2))
-    jacobian[:, :, 0] = R * frames[:, :, 0]
+    jacobian[:, :, 0] = Rc * frames[:, :, 0]
     jacobian[:, :, 1] = (-R * cu)[:, None] * frames[:, :, 1]
     metric = np.zeros((k, 2, 2))
     metric[:, 0, 0] = R
     metric[:, 1, 1] = -R * cu
-    curvature = np.zeros((k, 2, 2))
-    curvature[:, 0, 0] = curvature[:, 1, 1] = 1.0 / R
     torsion = np.zeros((k, 2))
     torsion[:, 1] = -su / (R * cu)
+    if scalar:
+        curvature = _sphere_curvature(R, k)
+    else:
+        curvature = np.zeros((k, 2, 2))
+        curvature[:, 0, 0] = curvature[:, 1, 1] = 1.0 / R
     return ContactForms(points, frames, jacobian, metric, curvature, torsion)
+
+
+def sphere_pair_forms(object_radius: float, finger_radius: float, object_coords, finger_coords):
+    """Object and fingertip forms of k sphere-on-sphere contacts in one :func:`sphere_forms` call
+    (the servo loop's fast path): ``(object ContactForms, fingertip ContactForms)``."""
+    k = len(object_coords)
+    coords = np.concatenate([object_coords, finger_coords])
+    for which, part in (("object", object_coords), ("fingertip", finger_coords)):
+        bad = ~(np.abs(np.cos(part[:, 0])) >= CHART_LIMIT)
+        if bad.any():
+            raise _pole_error(np.asarray(part, dtype=float), bad, which)
+    radius = np.repeat([float(object_radius), float(finger_radius)], k)
+    both = sphere_forms(radius, coords, check=False)
+    fields = ("points", "frames", "jacobian", "metric", "curvature", "torsion")
+    first = ContactForms(*(getattr(both, name)[:k] for name in fields))
+    second = ContactForms(*(getattr(both, name)[k:] for name in fields))
+    return first, second
+
+
+_CURVATURES: dict = {}
+
+
+def _sphere_curvature(radius: float, count: int) -> np.ndarray:
+    """``I / R`` for k contacts, shared and read-only (it never changes)."""
+    key = (radius, count)
+    value = _CURVATURES.get(key)
+    if value is None:
+        if len(_CURVATURES) > 64:
+            _CURVATURES.clear()
+        value = np.broadcast_to(np.eye(2) / radius, (count, 2, 2)).copy()
+        value.setflags(write=False)
+        _CURVATURES[key] = value
+    return value
+
+
+_COFACTOR_SIGNS = np.array([[1.0, -1.0], [-1.0, 1.0]])
 
 
 def inverse2(A) -> np.ndarray:
     """Inverses of (k, 2, 2) matrices in closed form."""
     det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-    out = np.empty_like(A)
-    out[:, 0, 0], out[:, 1, 1] = A[:, 1, 1] / det, A[:, 0, 0] / det
-    out[:, 0, 1], out[:, 1, 0] = -A[:, 0, 1] / det, -A[:, 1, 0] / det
-    return out
+    return A[:, ::-1, ::-1].transpose(0, 2, 1) * _COFACTOR_SIGNS / det[:, None, None]
 
 
 def coordinate_gradient(forms: ContactForms, grad_points, grad_normals) -> np.ndarray:
@@ -196,6 +238,10 @@ def contact_rotation3(angle) -> np.ndarray:
     return out
 
 
+_QUARTER_TURN = np.array([1.0, -1.0])  # (a, b) -> (b, -a) after reversing
+_QUARTER_TURN_BACK = np.array([-1.0, 1.0])  # (a, b) -> (-b, a) after reversing
+
+
 def _matvec(A, b):
     return np.einsum("kij,kj->ki", A, b)
 
@@ -205,18 +251,20 @@ def relative_curvature(obj: ContactForms, finger: ContactForms, rotation) -> np.
     return obj.curvature + rotation @ finger.curvature @ rotation
 
 
-def rolling_velocity(obj: ContactForms, finger: ContactForms, angle, object_rates) -> np.ndarray:
+def rolling_velocity(obj: ContactForms, finger: ContactForms, angle, object_rates, rotation=None) -> np.ndarray:
     """Rolling velocities ``(omega_x, omega_y)`` in L_f that move the object contacts at
     ``object_rates`` (k, 2) = ``alpha_o_dot`` (pure rolling: no slip, no spin).
 
     ``(-omega_y, omega_x) = R_psi (K_o + K~_f) M_o alpha_o_dot``. Units: rad / s when the rates are.
+    ``rotation``: ``R_psi`` (k, 2, 2) when already at hand.
     """
-    rotation = contact_rotation(angle)
+    if rotation is None:
+        rotation = contact_rotation(angle)
     rolling = _matvec(rotation @ relative_curvature(obj, finger, rotation), _matvec(obj.metric, object_rates))
-    return np.stack([rolling[:, 1], -rolling[:, 0]], axis=1)
+    return rolling[:, ::-1] * _QUARTER_TURN
 
 
-def contact_rates(obj: ContactForms, finger: ContactForms, angle, relative_twist):
+def contact_rates(obj: ContactForms, finger: ContactForms, angle, relative_twist, rotation=None):
     """Montana's forward equations: ``(alpha_o_dot, alpha_f_dot, psi_dot)`` from the relative twist.
 
     Parameters
@@ -228,23 +276,24 @@ def contact_rates(obj: ContactForms, finger: ContactForms, angle, relative_twist
     relative_twist : (k, 6) float
         ``(v_x, v_y, v_z, omega_x, omega_y, omega_z)`` of L_f relative to L_o, in L_f (length / s,
         rad / s). ``v_z`` is ignored (it must be 0 for the contact to persist).
+    rotation : (k, 2, 2) float, optional
+        ``R_psi`` when already at hand.
 
     Returns
     -------
     object_rates, finger_rates : (k, 2) float
     angle_rate : (k,) float
     """
-    rotation = contact_rotation(angle)
+    if rotation is None:
+        rotation = contact_rotation(angle)
     v = relative_twist[:, :2]
     omega = relative_twist[:, 3:]
-    rolling = np.stack([-omega[:, 1], omega[:, 0]], axis=1)
+    rolling = omega[:, 1::-1] * _QUARTER_TURN_BACK  # (-omega_y, omega_x)
     tilde_o = rotation @ obj.curvature @ rotation
     inverse = inverse2(finger.curvature + tilde_o)
     finger_velocity = _matvec(inverse, rolling - _matvec(tilde_o, v))  # M_f alpha_f_dot
     object_velocity = _matvec(rotation @ inverse, rolling + _matvec(finger.curvature, v))  # M_o alpha_o_dot
     object_rates = _matvec(inverse2(obj.metric), object_velocity)
     finger_rates = _matvec(inverse2(finger.metric), finger_velocity)
-    angle_rate = (
-        omega[:, 2] + np.sum(finger.torsion * finger_velocity, axis=1) + np.sum(obj.torsion * object_velocity, axis=1)
-    )
+    angle_rate = omega[:, 2] + (finger.torsion * finger_velocity).sum(axis=1) + (obj.torsion * object_velocity).sum(axis=1)
     return object_rates, finger_rates, angle_rate

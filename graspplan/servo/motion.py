@@ -10,20 +10,39 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..vectors import cross_matrix
+
+
+_IDENTITY = np.eye(3)
 
 
 def rotation_exp(vectors) -> np.ndarray:
-    """Rodrigues' formula for (..., 3) rotation vectors (rad): (..., 3, 3) rotation matrices."""
+    """Rodrigues' formula for (..., 3) rotation vectors (rad): (..., 3, 3) rotation matrices.
+
+    ``R = I + a [w]x + b (w w^T - theta^2 I)`` with ``a = sin(theta) / theta`` and
+    ``b = (1 - cos(theta)) / theta^2`` (Taylor series below theta = 1e-2: the servo loop's steps).
+    """
     vectors = np.asarray(vectors, dtype=float)
-    theta2 = np.sum(vectors * vectors, axis=-1)
-    theta = np.sqrt(theta2)
-    small = theta < 1e-4
-    safe = np.where(small, 1.0, theta)
-    a = np.where(small, 1.0 - theta2 / 6.0, np.sin(safe) / safe)
-    b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
-    K = cross_matrix(vectors)
-    return np.eye(3) + a[..., None, None] * K + b[..., None, None] * (K @ K)
+    theta2 = (vectors * vectors).sum(axis=-1)
+    if (theta2 < 1e-4).all():  # series to theta^4: error below theta^6 / 5040 < 2e-16
+        a = 1.0 - theta2 * (1.0 / 6.0 - theta2 / 120.0)
+        b = 0.5 - theta2 * (1.0 / 24.0 - theta2 / 720.0)
+    else:
+        theta = np.sqrt(theta2)
+        small = theta < 1e-4
+        safe = np.where(small, 1.0, theta)
+        a = np.where(small, 1.0 - theta2 / 6.0, np.sin(safe) / safe)
+        b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
+    b = b[..., None, None]
+    out = (b * vectors[..., :, None]) * vectors[..., None, :]
+    out += (1.0 - b * theta2[..., None, None]) * _IDENTITY
+    aw = a[..., None] * vectors
+    out[..., 0, 1] -= aw[..., 2]
+    out[..., 0, 2] += aw[..., 1]
+    out[..., 1, 0] += aw[..., 2]
+    out[..., 1, 2] -= aw[..., 0]
+    out[..., 2, 0] -= aw[..., 1]
+    out[..., 2, 1] += aw[..., 0]
+    return out
 
 
 def rotation_log(matrices) -> np.ndarray:
@@ -62,6 +81,7 @@ class ObjectMotion:
             rotations.append(rotation_exp(w * dt) @ rotations[-1])
         self.positions = np.array(positions)
         self.rotations = np.array(rotations)
+        self.turning = np.any(self.angular != 0.0, axis=1)
 
     @classmethod
     def from_twist(cls, twist, duration, position=(0.0, 0.0, 0.0), rotation=(0.0, 0.0, 0.0)):
@@ -93,7 +113,10 @@ class ObjectMotion:
         """``(R (3, 3), p (3,))`` at time t."""
         k = self.segment(t) if segment is None else segment
         dt = t - self.times[k]
-        return rotation_exp(self.angular[k] * dt) @ self.rotations[k], self.positions[k] + self.velocities[k] * dt
+        position = self.positions[k] + self.velocities[k] * dt
+        if not self.turning[k]:
+            return self.rotations[k], position
+        return rotation_exp(self.angular[k] * dt) @ self.rotations[k], position
 
     def twist(self, segment: int):
         """``(v (3,), omega (3,))`` on a segment."""

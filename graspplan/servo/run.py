@@ -32,8 +32,11 @@ def build_motion(spec: ServoSpec) -> ObjectMotion:
     )
 
 
-def build_system(job: Job, file: str = "<job>") -> ServoSystem:
-    """Object surface, fingertips and g3 of a servo job; bad combinations are SpecErrors."""
+def build_system(job: Job, file: str = "<job>", generic: bool = False) -> ServoSystem:
+    """Object surface, fingertips and g3 of a servo job; bad combinations are SpecErrors.
+
+    ``generic=True`` uses the chart path for every surface (the reference for the closed forms).
+    """
     spec = job.servo
     if spec is None:
         raise SpecError(file, "servo", "a servo job needs a servo section")
@@ -59,8 +62,10 @@ def build_system(job: Job, file: str = "<job>") -> ServoSystem:
                 raise SpecError(file, f"servo.fingers[{i}].{key}", str(error).replace("contact 0 is", "is")) from None
     forces = spec.forces
     if forces is None:
-        return ServoSystem(surface, fingertip, template, spec.gain)
-    return ServoSystem(surface, fingertip, template, spec.gain, forces.desired, forces.compliance, forces.stiffness)
+        return ServoSystem(surface, fingertip, template, spec.gain, generic=generic)
+    return ServoSystem(
+        surface, fingertip, template, spec.gain, forces.desired, forces.compliance, forces.stiffness, generic=generic
+    )
 
 
 def run_servo(job: Job, file: str = "<job>", progress=None) -> ServoResult:
