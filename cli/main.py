@@ -5,6 +5,7 @@ from __future__ import annotations
 import typer
 
 from . import optimize
+from . import servo
 
 app = typer.Typer(
     name="graspplan",
@@ -26,6 +27,7 @@ def _root() -> None:
 
 
 app.command("optimize")(optimize.optimize)
+app.command("servo")(servo.servo)
 
 
 def main() -> None:

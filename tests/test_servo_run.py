@@ -236,3 +236,24 @@ def test_result_is_written_whole_or_not_at_all(two, tmp_path):
     with pytest.raises(SurfaceError):
         broken.write(tmp_path / "new.json")
     assert not (tmp_path / "new.json").exists()
+
+
+def test_closed_form_loop_matches_the_chart_path():
+    """The sphere fast path and the generic chart path (Sphere.chart, coordinate_gradient) give
+    the same run."""
+    from graspplan.servo.run import build_motion
+    from graspplan.servo.simulate import initial_state, integrate
+
+    job = _general_job(0.02, duration=0.4)
+    spec = job.servo
+    runs = []
+    for generic in (False, True):
+        system = build_system(job, generic=generic)
+        motion = build_motion(spec)
+        fingers = spec.fingers
+        state = initial_state(system, motion, [f.object for f in fingers], [f.finger for f in fingers], [f.angle for f in fingers], np.zeros(3))
+        runs.append(integrate(system, motion, state, spec.time_step, record_every=1))
+    fast, slow = runs
+    n = fast.size
+    for name in ("g3", "object_coords", "finger_coords", "angle", "finger_velocity", "contact"):
+        assert np.allclose(getattr(fast, name)[:n], getattr(slow, name)[:n], rtol=1e-9, atol=1e-9), name

@@ -11,16 +11,13 @@ integration error; they are recorded and shrink like ``dt^2``.
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import SurfaceError
+from ..result import to_json, write_atomic
 from .controller import ServoState, ServoSystem
 from .kinematics import contact_forms, contact_rotation3
 from .motion import ObjectMotion, rotation_exp, rotation_log
@@ -242,26 +239,14 @@ class ServoResult:
         return {"schema": SCHEMA, "job": self.job, "series": self.series(), "final": self.final()}
 
     def to_json(self) -> str:
-        """The result as JSON text (``allow_nan=False``: a NaN is an error, never written)."""
-        return json.dumps(self.to_dict(), allow_nan=False) + "\n"
+        """The result as JSON text, in the project's format (``graspplan.result.to_json``: stable
+        key order, 12 significant digits). A non-finite number anywhere is a SurfaceError: a servo
+        series has no legitimate NaN, so none is ever written (not even as null)."""
+        return to_json(self.to_dict())
 
     def write(self, path) -> None:
         """Write the JSON whole or not at all (temporary file in the same folder, then rename)."""
-        text = self.to_json()
-        path = Path(path)
-        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            mask = os.umask(0)
-            os.umask(mask)
-            os.chmod(temporary, 0o666 & ~mask)  # mkstemp's 0600 is not what users expect
-            with os.fdopen(handle, "w") as stream:
-                stream.write(text)
-                stream.flush()
-                os.fsync(stream.fileno())
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
+        write_atomic(path, self.to_json())
 
 
 def final_normals(system: ServoSystem, state: ServoState) -> np.ndarray:
