@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from . import evaluate, export, optimize, verify
+from . import evaluate, export, optimize, servo, verify
 
 app = typer.Typer(
     name="graspplan",
@@ -29,6 +29,7 @@ app.command("optimize")(optimize.optimize)
 app.command("evaluate")(evaluate.evaluate)
 app.command("verify")(verify.verify)
 app.command("export")(export.export)
+app.command("servo")(servo.servo)
 
 
 def main() -> None:
