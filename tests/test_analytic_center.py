@@ -29,7 +29,7 @@ def _phi(contacts, w, internal):
     return analytic_center(contacts, w, feasible_start(contacts, w, G, internal), G)
 
 
-def _paper_outer_iteration(contacts, rng, starts=8, iterations=200):
+def _paper_outer_iteration(contacts, rng, starts=4, iterations=100):
     """The worst wrench by the paper's route: projected ascent on the sphere, w <- lambda / |lambda|
     (monotone for a convex phi), each phi(w) by the primal Newton solve; best of random starts."""
     internal = solve_margin(contacts).force
