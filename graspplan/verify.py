@@ -307,6 +307,9 @@ def check_certificate(contacts: ContactSet, grasp: dict, tolerances: Tolerances 
             value = metrics.get(name)
             if isinstance(value, (int, float)) and value > 1e-7:
                 return f"metrics.{name} = {value!r} > 0 contradicts the negative certificate"
+        g3 = metrics.get("min_analytic_center")
+        if isinstance(g3, (int, float)) and not isinstance(g3, bool):
+            return f"metrics.min_analytic_center = {g3!r} is finite but the grasp is not force closure"
         return ""
     return f"unknown certificate kind {kind!r}"
 

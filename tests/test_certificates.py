@@ -131,6 +131,7 @@ TAMPERS = {
     "flipped flag (negative)": (1, lambda g: g.__setitem__("force_closure", True), "force_closure is True"),
     "edited direction": (1, lambda g: g["certificate"]["direction"].__setitem__(0, g["certificate"]["direction"][0] + 1e-3), "grasps[1]"),
     "moved point (negative)": (1, lambda g: g["contacts"][0]["point"].__setitem__(2, g["contacts"][0]["point"][2] + 1e-3), "grasps[1]"),
+    "finite g3 outside force closure": (1, lambda g: g["metrics"].__setitem__("min_analytic_center", 3.0), "min_analytic_center"),
     "edited polar margin": (1, lambda g: g["certificate"]["polar_margin"].__setitem__(0, g["certificate"]["polar_margin"][0] + 1e-3), "polar_margin"),
 }
 
