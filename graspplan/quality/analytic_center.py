@@ -362,16 +362,7 @@ def ray_starts(dual: _Dual, directions: np.ndarray) -> np.ndarray:
         a = np.broadcast_to(np.sum(xb[0] * Rx, axis=1), vb.shape[:2])
         b = np.einsum("ska,ka->sk", vb, Rx)
         c = np.einsum("ska,kab,skb->sk", vb, R, vb)
-        # smallest positive root of a - 2 b s + c s^2 (a > 0)
-        disc = b * b - a * c
-        with np.errstate(divide="ignore", invalid="ignore"):
-            root = np.where(
-                disc >= 0,
-                np.where(np.abs(c) > 1e-300, (b - np.sign(c) * np.sqrt(np.maximum(disc, 0))) / c, a / (2 * b)),
-                np.inf,
-            )
-            other = np.where(disc >= 0, np.where(np.abs(c) > 1e-300, (b + np.sign(c) * np.sqrt(np.maximum(disc, 0))) / c, np.inf), np.inf)
-        roots = np.where(root > 0, root, np.where(other > 0, other, np.inf))
+        roots = _first_positive_root(a, b, c)
         limit = np.minimum(limit, roots.min(axis=1))
         a_terms.append(a)
         b_terms.append(b)
@@ -390,6 +381,19 @@ def ray_starts(dual: _Dual, directions: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         scale = _bisect_slope(slope, finite, limit)
     return directions * scale[:, None]
+
+
+def _first_positive_root(a, b, c):
+    """Smallest positive root of ``a - 2 b s + c s^2`` (a > 0), ``inf`` where there is none."""
+    disc = b * b - a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.sqrt(np.maximum(disc, 0.0))
+        quadratic = np.abs(c) > 1e-300
+        first = np.where(quadratic, (b - root) / c, a / (2.0 * b))
+        second = np.where(quadratic, (b + root) / c, np.inf)
+    low, high = np.minimum(first, second), np.maximum(first, second)
+    best = np.where(low > 0, low, np.where(high > 0, high, np.inf))
+    return np.where(disc >= 0, best, np.inf)
 
 
 def _bisect_slope(slope, finite, limit):
@@ -413,16 +417,16 @@ def _generic_directions() -> np.ndarray:
     return directions / np.linalg.norm(directions, axis=1, keepdims=True)
 
 
-def seed_directions(G: np.ndarray) -> np.ndarray:
+def seed_directions(G: np.ndarray, xi: np.ndarray) -> np.ndarray:
     """24 seed wrench directions: fixed generic directions expressed in the basis of the left
-    singular vectors of G (each signed so that it has a nonnegative component along the normal
-    wrench sum ``G xi``-like first column sum), so the seeds turn with the grasp.
+    singular vectors of G, each singular vector signed to have a nonnegative component along the
+    normal wrench sum ``G xi``, so the seeds turn with the grasp (a rigid motion moves them along).
 
     Generic, not symmetric, seeds matter: from a seed in a symmetry plane of a symmetric grasp
     (``+-e_j`` for three fingers on a great circle) the ascent stays in that plane and stops at a
     stationary point that is not the maximum."""
     U = np.linalg.svd(G, full_matrices=False)[0]
-    reference = G.sum(axis=1)
+    reference = G @ xi
     signs = np.where(reference @ U < 0, -1.0, 1.0)
     return _generic_directions() @ (U * signs).T
 
@@ -435,12 +439,9 @@ class WorstWrench:
     wrench: np.ndarray
     center: AnalyticCenter
     dual_value: float
-    seeds: int
 
 
-def worst_wrench(
-    contacts: ContactSet, internal: np.ndarray, hard_direction: np.ndarray | None = None, seeds: int | None = None
-) -> WorstWrench:
+def worst_wrench(contacts: ContactSet, internal: np.ndarray, hard_direction: np.ndarray | None = None) -> WorstWrench:
     """Maximise phi over the unit sphere (see the module docstring).
 
     Parameters
@@ -452,16 +453,12 @@ def worst_wrench(
         A wrench direction the grasp resists worst, added as a seed: the negative of the margin
         SOCP's wrench multiplier. Near the edge of force closure the domain of psi is a long horn
         along it and the worst wrench lies far out in that horn.
-    seeds : int, optional
-        Use only the first ``seeds`` of the 24 generic seed directions (tests).
     """
     G = grasp_map(contacts)
     xi = cone_axis(contacts)
     matrices = barrier_matrices(contacts)
     dual = _Dual(contacts, G, xi, matrices)
-    directions = seed_directions(G)
-    if seeds is not None:
-        directions = directions[:seeds]
+    directions = seed_directions(G, xi)
     if hard_direction is not None and np.linalg.norm(hard_direction) > 0:
         directions = np.concatenate([directions, [hard_direction / np.linalg.norm(hard_direction)]])
     # a short ascent from every seed, then the most promising ones to convergence
@@ -477,7 +474,7 @@ def worst_wrench(
     if not np.isfinite(barrier_value(contacts, start, xi, matrices, derivatives=False)[0]):
         start = feasible_start(contacts, w, G, internal)
     center = analytic_center(contacts, w, start, G)
-    return WorstWrench(center.value, w, center, value, len(directions))
+    return WorstWrench(center.value, w, center, value)
 
 
 def analytic_center_gradient(contacts: ContactSet, center: AnalyticCenter):
