@@ -1,4 +1,4 @@
-"""``graspplan optimize JOB.yaml [-o OUT.json]``."""
+"""``graspplan optimize JOB.yaml [-o OUT.json] [--plot DIR]``."""
 
 from __future__ import annotations
 
@@ -18,13 +18,21 @@ def optimize(
     job: Path = typer.Argument(..., help="Job file (YAML)."),
     output: Optional[Path] = typer.Option(None, "-o", "--output", help="Result file (JSON); stdout when omitted."),
     workers: int = typer.Option(1, "--workers", "-w", min=1, help="Worker processes for the starts."),
+    plot: Optional[Path] = typer.Option(
+        None, "--plot", help="Folder for PNG figures: quality and figure of merit along the flows, contact paths in 3-D."
+    ),
 ) -> None:
     """Run the job's quality function with multi-start gradient flows and write ranked grasps."""
     with guarded():
         spec = load_job(job)
         update, close = stderr_progress(spec.search.starts, f"{spec.name}: starts")
         try:
-            run = run_job(spec, str(job), job.parent, workers=workers, progress=update)
+            run = run_job(spec, str(job), job.parent, workers=workers, progress=update, record=plot is not None)
         finally:
             close()
         emit(to_json(run.document), output)
+        if plot is not None:
+            from graspplan.plots import traces_from_run, write_figures
+
+            for path in write_figures(traces_from_run(run), plot):
+                typer.echo(f"wrote {path}", err=True)

@@ -1,0 +1,75 @@
+"""Figures without a display: the Agg canvas, the colours every picture shares, atomic PNG files.
+
+matplotlib is imported inside these functions (never when graspplan is imported), and figures are
+made with ``matplotlib.figure.Figure`` on an Agg canvas directly, so no GUI backend and no global
+pyplot state is involved whatever ``MPLBACKEND`` says.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+#: one colour per finger (contact i gets FINGER_COLOURS[i % len]), in plots and in 3-D scenes
+FINGER_COLOURS = (
+    (0.839, 0.153, 0.157),  # red
+    (0.122, 0.467, 0.706),  # blue
+    (0.173, 0.627, 0.173),  # green
+    (1.000, 0.498, 0.055),  # orange
+    (0.580, 0.404, 0.741),  # purple
+    (0.549, 0.337, 0.294),  # brown
+    (0.890, 0.467, 0.761),  # pink
+    (0.090, 0.745, 0.812),  # cyan
+)
+#: one colour per reported grasp rank in line charts (rank 1 first)
+RANK_COLOURS = ("black", "#7b3294", "#e66101", "#008837", "#0571b0", "#a6611a")
+#: the object's colour
+OBJECT_COLOUR = (0.78, 0.78, 0.80)
+DPI = 100
+
+
+def finger_colour(index: int):
+    return FINGER_COLOURS[index % len(FINGER_COLOURS)]
+
+
+def rank_colour(rank: int):
+    return RANK_COLOURS[(rank - 1) % len(RANK_COLOURS)]
+
+
+def new_figure(width: int, height: int):
+    """A ``width`` x ``height`` pixel figure on an Agg canvas (at :data:`DPI`)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(width / DPI, height / DPI), dpi=DPI)
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def save_figure(figure, path) -> Path:
+    """Write ``figure`` as a PNG of exactly its pixel size, whole or not at all."""
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp.png", dir=directory)
+    os.close(handle)
+    try:
+        figure.savefig(temporary, format="png", dpi=DPI)
+        os.replace(temporary, path)
+    except BaseException:
+        try:
+            os.unlink(temporary)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def shaded_colours(normals, base, light=(0.35, -0.45, 0.82), ambient=0.35):
+    """Lambert shading: (F, 3) unit face normals and (F, 3) or (3,) RGB -> (F, 3) RGB in [0, 1]."""
+    import numpy as np
+
+    light = np.asarray(light, dtype=float)
+    light = light / np.linalg.norm(light)
+    intensity = ambient + (1.0 - ambient) * np.clip(normals @ light, 0.0, 1.0)
+    return np.clip(np.asarray(base, dtype=float) * intensity[:, None], 0.0, 1.0)
