@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 #: one colour per finger (contact i gets FINGER_COLOURS[i % len]), in plots and in 3-D scenes
@@ -47,14 +48,15 @@ def new_figure(width: int, height: int):
     return figure
 
 
-def save_figure(figure, path) -> Path:
-    """Write ``figure`` as a PNG of exactly its pixel size, whole or not at all."""
+@contextmanager
+def atomic_path(path):
+    """Yield a temporary path beside ``path``; on success it replaces ``path``, on error it is removed."""
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp.png", dir=directory)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=directory)
     os.close(handle)
     try:
-        figure.savefig(temporary, format="png", dpi=DPI)
+        yield temporary
         os.replace(temporary, path)
     except BaseException:
         try:
@@ -62,7 +64,30 @@ def save_figure(figure, path) -> Path:
         except FileNotFoundError:
             pass
         raise
-    return path
+
+
+def write_bytes(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` whole or not at all."""
+    with atomic_path(path) as temporary:
+        with open(temporary, "wb") as stream:
+            stream.write(data)
+    return Path(path)
+
+
+def save_figure(figure, path) -> Path:
+    """Write ``figure`` as a PNG of exactly its pixel size, whole or not at all."""
+    with atomic_path(path) as temporary:
+        figure.savefig(temporary, format="png", dpi=DPI)
+    return Path(path)
+
+
+def figure_png(figure) -> bytes:
+    """``figure`` as PNG bytes of exactly its pixel size."""
+    import io
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=DPI)
+    return buffer.getvalue()
 
 
 def shaded_colours(normals, base, light=(0.35, -0.45, 0.82), ambient=0.35):

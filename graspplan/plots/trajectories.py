@@ -43,14 +43,14 @@ def light_for(eye) -> np.ndarray:
     return light / np.linalg.norm(light)
 
 
-def set_equal_box(axes, lower, upper) -> None:
+def set_equal_box(axes, lower, upper, zoom: float = 1.45) -> None:
     """Equal scale on the three axes around the box [lower, upper], axes hidden."""
     center = (lower + upper) / 2.0
     half = float(np.max(upper - lower)) / 2.0 * 1.05
     axes.set_xlim(center[0] - half, center[0] + half)
     axes.set_ylim(center[1] - half, center[1] + half)
     axes.set_zlim(center[2] - half, center[2] + half)
-    axes.set_box_aspect((1.0, 1.0, 1.0), zoom=1.45)
+    axes.set_box_aspect((1.0, 1.0, 1.0), zoom=zoom)
     axes.set_axis_off()
 
 

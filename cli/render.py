@@ -1,0 +1,63 @@
+"""``graspplan render RESULT.json -o FILE.glb [--png FILE.png] [--grasp N]``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from graspplan.errors import SpecError
+
+from .common import fail, guarded
+
+
+def load_result(path: Path) -> dict:
+    """Read a result file's JSON; a missing, unreadable or non-JSON file is a SpecError."""
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise SpecError(path, "", "file not found") from None
+    except OSError as error:
+        raise SpecError(path, "", f"cannot read: {error.strerror}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as error:
+        raise SpecError(path, "", f"not valid JSON (line {error.lineno})") from None
+
+
+def render(
+    result: Path = typer.Argument(..., help="Result file (JSON) of optimize or evaluate."),
+    output: Optional[Path] = typer.Option(None, "-o", "--output", help="Scene file (binary glTF, .glb)."),
+    png: Optional[Path] = typer.Option(None, "--png", help="PNG snapshot of the same scene."),
+    grasp: int = typer.Option(1, "--grasp", "-g", help="Which ranked grasp to draw (1 = best)."),
+    width: int = typer.Option(800, "--width", min=64, max=4096, help="Snapshot width in pixels."),
+    height: int = typer.Option(600, "--height", min=64, max=4096, help="Snapshot height in pixels."),
+    elevation: Optional[float] = typer.Option(None, "--elevation", help="Snapshot view elevation (degrees); chosen to show every contact when omitted."),
+    azimuth: Optional[float] = typer.Option(None, "--azimuth", help="Snapshot view azimuth (degrees)."),
+) -> None:
+    """Draw one grasp of a result as a 3-D scene: the object, contact points, normals and friction cones.
+
+    The GLB opens in any glTF viewer; --png writes a snapshot of the same scene drawn headless.
+    """
+    if output is None and png is None:
+        fail("render needs -o FILE.glb and/or --png FILE.png")
+    if output is not None and output.suffix.lower() != ".glb":
+        fail(f"{output}: the scene file must end in .glb")
+    with guarded():
+        from graspplan.plots.canvas import write_bytes
+        from graspplan.plots.scene import best_view, result_scene, scene_glb, snapshot_png
+
+        document = load_result(result)
+        scene, normals, title = result_scene(document, grasp, str(result), result.parent)
+        files = []
+        if output is not None:
+            files.append((output, scene_glb(scene)))
+        if png is not None:
+            view = best_view(normals)
+            view = (view[0] if elevation is None else elevation, view[1] if azimuth is None else azimuth)
+            files.append((png, snapshot_png(scene, view, width, height, title)))
+        for path, data in files:
+            write_bytes(path, data)
+            typer.echo(f"wrote {path}", err=True)

@@ -1,0 +1,255 @@
+"""A 3-D scene of one grasp (trimesh, exported as GLB) and a PNG snapshot of it drawn by matplotlib.
+
+The scene holds the object (``surface.tessellate()``) and, for contact i, three named meshes in
+finger i's colour:
+
+- ``contact_i``: a small sphere at the contact point;
+- ``normal_i``: an arrow along the outward surface normal (the finger pushes along its negative);
+- ``cone_i`` (PCWF and SFCE): the friction cone of half-angle ``atan(mu)``, drawn as the set of
+  lines of action of the admissible finger forces: apex at the contact, axis along the inward
+  normal, opening outside the object where the finger is (so it is not hidden inside the body).
+
+Sizes are fractions of the object's size. Colours are glTF PBR materials (cones translucent),
+which every glTF viewer shows. The snapshot draws every triangle of the same scene in one
+depth-sorted ``Poly3DCollection`` with Lambert shading (trimesh's own offscreen rendering needs
+OpenGL, which headless machines lack).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .canvas import OBJECT_COLOUR, figure_png, finger_colour, new_figure, shaded_colours
+from .trajectories import eye_direction, light_for, set_equal_box
+
+#: marker sizes as fractions of the object's size
+CONTACT_RADIUS = 0.035
+ARROW_LENGTH = 0.32
+ARROW_RADIUS = 0.008
+HEAD_RADIUS = 0.022
+HEAD_LENGTH = 0.07
+CONE_HEIGHT = 0.2
+CONE_ALPHA = 0.45
+#: icosphere subdivision level of the object in scenes (5120 triangles for parametric surfaces)
+RESOLUTION = 4
+SECTIONS = 24
+
+
+def _material(colour, alpha=1.0):
+    from trimesh.visual.material import PBRMaterial
+
+    rgba = [int(round(255 * c)) for c in colour[:3]] + [int(round(255 * alpha))]
+    return PBRMaterial(
+        baseColorFactor=rgba, metallicFactor=0.0, roughnessFactor=0.7,
+        alphaMode="BLEND" if alpha < 1.0 else "OPAQUE", doubleSided=alpha < 1.0,
+    )
+
+
+def _coloured(mesh, colour, alpha=1.0, smooth=False):
+    """Give ``mesh`` a PBR material; ``smooth`` computes vertex normals so the GLB carries them
+    (viewers shade smoothly); without them viewers shade flat, right for cones and arrows."""
+    from trimesh.visual import TextureVisuals
+
+    mesh.visual = TextureVisuals(material=_material(colour, alpha))
+    if smooth:
+        mesh.vertex_normals  # computed and cached: exported with the mesh
+    return mesh
+
+
+def _align(direction):
+    """A 4 x 4 rotation taking +z to the unit ``direction``."""
+    import trimesh
+
+    return trimesh.geometry.align_vectors([0.0, 0.0, 1.0], direction)
+
+
+def arrow_mesh(origin, direction, length, radius, head_radius, head_length):
+    """An arrow from ``origin`` along the unit ``direction``: shaft and conical head, one mesh."""
+    import trimesh
+
+    origin = np.asarray(origin, dtype=float)
+    direction = np.asarray(direction, dtype=float)
+    shaft_end = origin + (length - head_length) * direction
+    shaft = trimesh.creation.cylinder(radius=radius, segment=[origin, shaft_end], sections=SECTIONS)
+    transform = _align(direction)
+    transform[:3, 3] = shaft_end
+    head = trimesh.creation.cone(radius=head_radius, height=head_length, sections=SECTIONS, transform=transform)
+    return trimesh.util.concatenate([shaft, head])
+
+
+def cone_mesh(apex, axis, height, half_angle, sections=SECTIONS):
+    """A closed cone: apex at ``apex``, base disc at ``apex + height * axis`` of radius ``height tan(half_angle)``."""
+    import trimesh
+
+    apex = np.asarray(apex, dtype=float)
+    axis = np.asarray(axis, dtype=float)
+    radius = height * math.tan(half_angle)
+    rotation = _align(axis)[:3, :3]
+    angles = np.linspace(0.0, 2.0 * np.pi, sections, endpoint=False)
+    ring = np.stack([radius * np.cos(angles), radius * np.sin(angles), np.full(sections, height)], axis=1)
+    vertices = np.vstack([[0.0, 0.0, 0.0], ring, [0.0, 0.0, height]]) @ rotation.T + apex
+    i = np.arange(sections)
+    j = (i + 1) % sections
+    side = np.stack([np.zeros(sections, dtype=int), j + 1, i + 1], axis=1)
+    base = np.stack([np.full(sections, sections + 1), i + 1, j + 1], axis=1)
+    mesh = trimesh.Trimesh(vertices, np.vstack([side, base]), process=False)
+    mesh.fix_normals()
+    return mesh
+
+
+def object_mesh(surface, resolution: int = RESOLUTION):
+    import trimesh
+
+    vertices, faces = surface.tessellate(resolution)
+    mesh = trimesh.Trimesh(np.asarray(vertices, dtype=float), np.asarray(faces), process=False)
+    mesh.fix_normals()
+    return mesh
+
+
+def grasp_scene(surface, points, normals, models, mu):
+    """The trimesh Scene of one grasp.
+
+    Parameters
+    ----------
+    surface : Surface
+        The object; points and normals are in its frame.
+    points, normals : (k, 3) float
+        Contact points and outward unit normals.
+    models : sequence of str, length k
+        ``fpc``, ``pcwf`` or ``sfce``: friction cones are drawn for the last two.
+    mu : sequence of float, length k
+        Friction coefficients (ignored for ``fpc``).
+    """
+    import trimesh
+
+    points = np.asarray(points, dtype=float)
+    normals = np.asarray(normals, dtype=float)
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    size = float(surface.size)
+    scene = trimesh.Scene()
+    scene.add_geometry(_coloured(object_mesh(surface), OBJECT_COLOUR, smooth=True), node_name="object", geom_name="object")
+    for i, (point, normal) in enumerate(zip(points, normals)):
+        colour = finger_colour(i)
+        ball = trimesh.creation.icosphere(subdivisions=2, radius=CONTACT_RADIUS * size)
+        ball.apply_translation(point)
+        scene.add_geometry(_coloured(ball, colour, smooth=True), node_name=f"contact_{i}", geom_name=f"contact_{i}")
+        arrow = arrow_mesh(
+            point, normal, ARROW_LENGTH * size, ARROW_RADIUS * size, HEAD_RADIUS * size, HEAD_LENGTH * size
+        )
+        scene.add_geometry(_coloured(arrow, colour), node_name=f"normal_{i}", geom_name=f"normal_{i}")
+        if str(models[i]) in ("pcwf", "sfce") and mu[i] is not None and mu[i] > 0:
+            cone = cone_mesh(point, normal, CONE_HEIGHT * size, math.atan(float(mu[i])))
+            scene.add_geometry(_coloured(cone, colour, CONE_ALPHA), node_name=f"cone_{i}", geom_name=f"cone_{i}")
+    return scene
+
+
+def scene_glb(scene) -> bytes:
+    """The scene as a binary glTF (GLB) file's bytes."""
+    return scene.export(file_type="glb")
+
+
+def best_view(normals, preferred=(25.0, -60.0), candidates: int = 400) -> tuple[float, float]:
+    """(elevation, azimuth) in degrees from which the contacts are best seen.
+
+    Maximises the smallest ``normal . eye`` over the contacts (every contact as far in front as
+    possible; 0 puts a contact on the silhouette, as for antipodal and symmetric grasps), ties
+    broken towards the mean and then towards the ``preferred`` view.
+    """
+    normals = np.asarray(normals, dtype=float)
+    n = np.arange(candidates) + 0.5
+    polar = np.arccos(1.0 - 2.0 * n / candidates)
+    turn = np.pi * (1.0 + 5**0.5) * n
+    eyes = np.stack([np.sin(polar) * np.cos(turn), np.sin(polar) * np.sin(turn), np.cos(polar)], axis=1)
+    facing = eyes @ normals.T
+    score = facing.min(axis=1) + 0.1 * facing.mean(axis=1) + 0.01 * eyes @ eye_direction(*preferred)
+    eye = eyes[int(np.argmax(score))]
+    return float(np.degrees(np.arcsin(np.clip(eye[2], -1.0, 1.0)))), float(np.degrees(np.arctan2(eye[1], eye[0])))
+
+
+def _material_rgba(geometry):
+    material = getattr(geometry.visual, "material", None)
+    factor = getattr(material, "baseColorFactor", None)
+    if factor is None:
+        return np.array([0.7, 0.7, 0.7, 1.0])
+    return np.asarray(factor, dtype=float) / 255.0
+
+
+def scene_triangles(scene):
+    """Every triangle of the scene in world coordinates with its RGBA: ((F, 3, 3), (F, 4), (F, 3) normals)."""
+    import trimesh
+
+    triangles, colours, normals = [], [], []
+    for node in scene.graph.nodes_geometry:
+        transform, name = scene.graph[node]
+        geometry = scene.geometry[name]
+        if not isinstance(geometry, trimesh.Trimesh):
+            continue
+        vertices = trimesh.transformations.transform_points(geometry.vertices, transform)
+        triangles.append(vertices[geometry.faces])
+        rotation = transform[:3, :3]
+        normals.append(geometry.face_normals @ rotation.T)
+        colours.append(np.tile(_material_rgba(geometry), (len(geometry.faces), 1)))
+    return np.concatenate(triangles), np.concatenate(colours), np.concatenate(normals)
+
+
+def snapshot_figure(scene, view=None, width: int = 800, height: int = 600, title: str = ""):
+    """A matplotlib figure of ``scene`` seen from ``view`` = (elevation, azimuth) in degrees."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    triangles, colours, normals = scene_triangles(scene)
+    elevation, azimuth = view if view is not None else (25.0, -60.0)
+    eye = eye_direction(elevation, azimuth)
+    shaded = shaded_colours(normals, colours[:, :3], light_for(eye))
+    # translucent cones are double-sided in the viewer: light their inner faces too
+    back = np.sum(normals * eye, axis=1) < 0
+    if np.any(back & (colours[:, 3] < 1.0)):
+        inner = back & (colours[:, 3] < 1.0)
+        shaded[inner] = shaded_colours(-normals[inner], colours[inner, :3], light_for(eye))
+    figure = new_figure(width, height)
+    axes = figure.add_axes((0.0, 0.0, 1.0, 0.93 if title else 1.0), projection="3d")
+    axes.set_proj_type("ortho")
+    axes.view_init(elev=elevation, azim=azimuth)
+    rgba = np.column_stack([shaded, colours[:, 3]])
+    # edges in the face colour hide the antialiasing seams between neighbouring triangles
+    collection = Poly3DCollection(triangles, facecolors=rgba, edgecolors=rgba, linewidths=0.15)
+    axes.add_collection3d(collection)
+    corners = triangles.reshape(-1, 3)
+    set_equal_box(axes, corners.min(axis=0), corners.max(axis=0), zoom=1.3)
+    if title:
+        figure.suptitle(title, fontsize=11)
+    return figure
+
+
+def snapshot_png(scene, view=None, width: int = 800, height: int = 600, title: str = "") -> bytes:
+    """PNG bytes of :func:`snapshot_figure`, exactly ``width`` x ``height`` pixels."""
+    return figure_png(snapshot_figure(scene, view, width, height, title))
+
+
+def result_scene(document: dict, rank: int = 1, file: str = "<result>", base_dir=None):
+    """The scene of the ``rank``-th grasp (1 = best) of a result document, and a title for it.
+
+    The object is rebuilt from the document's ``job``. Raises SpecError for a document that is
+    not a result or a ``rank`` it does not hold.
+    """
+    from ..errors import SpecError
+    from .traces import check_result, surface_of_result
+
+    check_result(document, file)
+    grasps = document["grasps"]
+    if not 1 <= rank <= len(grasps):
+        raise SpecError(file, "grasps", f"no grasp {rank}: the result holds {len(grasps)} (1-{len(grasps)})")
+    job, surface, template = surface_of_result(document, file, base_dir)
+    contacts = grasps[rank - 1]["contacts"]
+    points = np.array([c["point"] for c in contacts], dtype=float)
+    normals = np.array([c["normal"] for c in contacts], dtype=float)
+    if np.any(np.linalg.norm(normals, axis=1) == 0):
+        raise SpecError(file, f"grasps[{rank - 1}].contacts", "a normal is zero")
+    models = [c.get("model", job.contacts.model) for c in contacts]
+    mu = [c.get("mu", job.contacts.mu) for c in contacts]
+    quality = grasps[rank - 1].get("quality", {})
+    value = quality.get("value")
+    shown = "n/a" if value is None else f"{value:.6g}"
+    title = f"{job.name}: grasp {rank}, {quality.get('name', job.quality)} = {shown}"
+    return grasp_scene(surface, points, normals, models, mu), normals, title
