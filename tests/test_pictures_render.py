@@ -1,0 +1,196 @@
+"""``graspplan render``: GLB scenes that load back with trimesh, PNG snapshots, bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from graspplan.cli.main import app
+from pictures_support import assert_picture, example_configs, load, small_copy
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """Each example job optimised small: {config name: result path}."""
+    found = {}
+    for config in example_configs():
+        folder = tmp_path_factory.mktemp(config.stem)
+        job = small_copy(config, folder, history=False)
+        out = folder / "out.json"
+        result = runner.invoke(app, ["optimize", str(job), "-o", str(out)])
+        assert result.exit_code == 0, (config.name, result.output)
+        found[config.name] = out
+    return found
+
+
+def _expected_nodes(grasp):
+    names = {"object"}
+    for i, contact in enumerate(grasp["contacts"]):
+        names |= {f"contact_{i}", f"normal_{i}"}
+        if contact["model"] in ("pcwf", "sfce"):
+            names.add(f"cone_{i}")
+    return names
+
+
+def _check_scene(path, grasp):
+    import trimesh
+
+    scene = trimesh.load(str(path))
+    assert isinstance(scene, trimesh.Scene)
+    assert set(scene.geometry) == _expected_nodes(grasp)
+    assert set(scene.graph.nodes_geometry) == _expected_nodes(grasp)
+    for i, contact in enumerate(grasp["contacts"]):
+        ball = scene.geometry[f"contact_{i}"]
+        np.testing.assert_allclose(ball.bounds.mean(axis=0), contact["point"], atol=1e-3 * max(1.0, np.abs(contact["point"]).max()))
+    return scene
+
+
+@pytest.mark.parametrize("config", [c.name for c in example_configs()])
+def test_render_writes_a_glb_with_one_marker_set_per_contact_and_a_png(results, config, tmp_path):
+    out = results[config]
+    glb, png = tmp_path / "scene.glb", tmp_path / "scene.png"
+    result = runner.invoke(app, ["render", str(out), "-o", str(glb), "--png", str(png)])
+    assert result.exit_code == 0, result.output
+    _check_scene(glb, load(out)["grasps"][0])
+    assert_picture(png, 800, 600)
+
+
+def test_render_grasp_n_and_the_stated_png_size(results, tmp_path):
+    out = results["example5_symmetric.yaml"]
+    document = load(out)
+    assert len(document["grasps"]) >= 2
+    glb, png = tmp_path / "second.glb", tmp_path / "second.png"
+    result = runner.invoke(app, ["render", str(out), "-o", str(glb), "--png", str(png), "--grasp", "2", "--width", "320", "--height", "240"])
+    assert result.exit_code == 0, result.output
+    _check_scene(glb, document["grasps"][1])
+    assert_picture(png, 320, 240)
+
+
+def test_friction_cones_have_half_angle_atan_mu_around_the_normal(results):
+    from graspplan.plots.scene import result_scene
+
+    document = load(results["example5_symmetric.yaml"])
+    scene, _, _ = result_scene(document, 1)
+    for i, contact in enumerate(document["grasps"][0]["contacts"]):
+        cone = scene.geometry[f"cone_{i}"]
+        apex, normal = np.array(contact["point"]), np.array(contact["normal"])
+        offsets = cone.vertices - apex
+        along = offsets @ normal
+        across = np.linalg.norm(offsets - np.outer(along, normal), axis=1)
+        rim = along > 1e-9 * along.max()
+        ratios = across[rim] / along[rim]
+        # base ring at tan(half-angle) = mu, base centre on the axis; nothing inside the object
+        assert ratios.max() == pytest.approx(contact["mu"], rel=1e-9)
+        assert np.all(along >= -1e-9)
+        arrow = scene.geometry[f"normal_{i}"]
+        tip = arrow.vertices[np.argmax((arrow.vertices - apex) @ normal)]
+        np.testing.assert_allclose((tip - apex) / np.linalg.norm(tip - apex), normal, atol=1e-9)
+
+
+def test_frictionless_contacts_have_no_cones(tmp_path):
+    job = tmp_path / "fpc.yaml"
+    job.write_text(
+        "object: {ellipsoid: {radii: [1.0, 1.0, 3.0]}}\ncontacts: {count: 2, model: fpc}\nquality: distance\n"
+        "search: {starts: 2, max_iterations: 20}\n"
+    )
+    out, glb = tmp_path / "out.json", tmp_path / "scene.glb"
+    assert runner.invoke(app, ["optimize", str(job), "-o", str(out)]).exit_code == 0
+    assert runner.invoke(app, ["render", str(out), "-o", str(glb)]).exit_code == 0
+    scene = _check_scene(glb, load(out)["grasps"][0])
+    assert not any(name.startswith("cone_") for name in scene.geometry)
+
+
+def test_best_view_sees_every_contact():
+    from graspplan.plots.scene import best_view
+    from graspplan.plots.trajectories import eye_direction
+
+    n = np.array([[0.0, 0.0, 1.0]])
+    elevation, azimuth = best_view(n)
+    assert eye_direction(elevation, azimuth) @ n[0] > 0.99
+    antipodal = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    eye = eye_direction(*best_view(antipodal))
+    assert abs(eye @ antipodal[0]) < 0.1  # both on the silhouette: seen side-on
+
+
+def _not_a_result(tmp_path):
+    path = tmp_path / "job.json"
+    path.write_text(json.dumps({"grasps": [{"contacts": [{"coords": [0, 0]}]}]}))
+    return path
+
+
+def _empty_result(tmp_path):
+    path = tmp_path / "empty.json"
+    path.write_text(json.dumps({"schema": "graspplan.result/1", "job": {}, "grasps": []}))
+    return path
+
+
+def _broken_json(tmp_path):
+    path = tmp_path / "broken.json"
+    path.write_text('{"schema": ')
+    return path
+
+
+def _bad_contact(tmp_path, results):
+    document = load(results["example4_antipodal.yaml"])
+    document["grasps"][0]["contacts"][1]["normal"] = [0.0, "up"]
+    path = tmp_path / "bad_contact.json"
+    path.write_text(json.dumps(document))
+    return path
+
+
+BAD = [
+    (lambda tmp, results: tmp / "missing.json", [], "missing.json: file not found"),
+    (lambda tmp, results: _broken_json(tmp), [], "not valid JSON"),
+    (lambda tmp, results: _not_a_result(tmp), [], "schema: not a graspplan result"),
+    (lambda tmp, results: _empty_result(tmp), [], "grasps: the result holds no grasp"),
+    (_bad_contact, [], "grasps[0].contacts[1].normal: must be three numbers"),
+    (lambda tmp, results: results["example4_antipodal.yaml"], ["--grasp", "9"], "no grasp 9"),
+    (lambda tmp, results: results["example4_antipodal.yaml"], ["--grasp", "0"], "no grasp 0"),
+]
+
+
+@pytest.mark.parametrize("make, extra, words", BAD, ids=[b[2].split(":")[0][:24] for b in BAD])
+def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, results, make, extra, words):
+    source = make(tmp_path, results)
+    outputs = tmp_path / "outputs"
+    outputs.mkdir()
+    glb, png = outputs / "scene.glb", outputs / "scene.png"
+    result = runner.invoke(app, ["render", str(source), "-o", str(glb), "--png", str(png), *extra])
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], result.stderr
+    assert list(outputs.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "arguments, words",
+    [([], "needs -o FILE.glb and/or --png"), (["-o", "scene.obj"], "must end in .glb")],
+)
+def test_render_needs_a_glb_or_png_target(results, tmp_path, arguments, words):
+    arguments = [str(tmp_path / a) if a.endswith(".obj") else a for a in arguments]
+    result = runner.invoke(app, ["render", str(results["example4_antipodal.yaml"]), *arguments])
+    assert result.exit_code == 2 and words in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_snapshot_draws_the_scene_in_its_colours(results, tmp_path):
+    """The PNG shows every finger's colour (the markers are in the picture, not only the object)."""
+    from graspplan.plots.canvas import finger_colour
+    from pictures_support import read_png
+
+    png = tmp_path / "scene.png"
+    assert runner.invoke(app, ["render", str(results["example5_symmetric.yaml"]), "--png", str(png)]).exit_code == 0
+    image = read_png(png)[:, :, :3]
+    for i in range(3):
+        colour = np.array(finger_colour(i))
+        # shaded pixels keep the hue: the direction of the RGB vector matches the finger's colour
+        norms = np.linalg.norm(image, axis=2)
+        cosine = (image @ colour) / np.maximum(norms * np.linalg.norm(colour), 1e-12)
+        assert np.count_nonzero(cosine > 0.995) > 20, f"finger {i + 1}'s colour is missing"
+    assert math.isfinite(float(image.mean()))
