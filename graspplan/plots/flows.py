@@ -61,9 +61,17 @@ def _finish(axes, title, ylabel):
     axes.set_xlabel("iteration")
     axes.set_ylabel(ylabel)
     axes.grid(True, linewidth=0.4, alpha=0.6)
-    handles, _ = axes.get_legend_handles_labels()
+    handles, labels = axes.get_legend_handles_labels()
     if handles:
-        axes.legend(fontsize=8, loc="best")
+        order = sorted(range(len(labels)), key=lambda i: _legend_key(labels[i]))
+        axes.legend([handles[i] for i in order], [labels[i] for i in order], fontsize=8, loc="best")
+
+
+def _legend_key(label: str):
+    """Ranks first (rank 1 on top), then references and spans."""
+    if label.startswith("rank "):
+        return (0, int(label.split()[1]), label)
+    return (1, 0, label)
 
 
 def quality_figure(data: FlowTraces, width: int = 900, height: int = 420):

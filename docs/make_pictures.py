@@ -1,0 +1,61 @@
+"""Regenerate the README pictures in docs/images/ from the paper's example jobs.
+
+Runs, for every example job in configs/ (example1 ... example5, those that exist):
+
+    graspplan optimize configs/<example>.yaml -o <tmp>/<example>.json --plot docs/images
+    graspplan render <tmp>/<example>.json --png docs/images/<job name>_scene.png
+
+so the committed pictures are exactly what the commands draw. Usage, from the repository root:
+
+    python docs/make_pictures.py            # every example
+    python docs/make_pictures.py example4   # only the examples whose file name contains a word
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+IMAGES = ROOT / "docs" / "images"
+
+
+def graspplan_command() -> list[str]:
+    """The ``graspplan`` console script of this interpreter's environment."""
+    script = Path(sys.executable).with_name("graspplan")
+    if script.exists():
+        return [str(script)]
+    found = shutil.which("graspplan")
+    if found is None:
+        raise SystemExit("graspplan is not installed: pip install -e '.[dev]'")
+    return [found]
+
+
+def run(arguments: list[str]) -> None:
+    print("$ graspplan " + " ".join(arguments), flush=True)
+    subprocess.run(graspplan_command() + arguments, check=True, cwd=ROOT)
+
+
+def main(words: list[str]) -> None:
+    configs = sorted(ROOT.glob("configs/example*.yaml"))
+    if words:
+        configs = [c for c in configs if any(w in c.name for w in words)]
+    if not configs:
+        raise SystemExit("no example job matches")
+    IMAGES.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as folder:
+        for config in configs:
+            result = Path(folder) / f"{config.stem}.json"
+            run(["optimize", str(config.relative_to(ROOT)), "-o", str(result), "--plot", str(IMAGES.relative_to(ROOT))])
+            name = json.loads(result.read_text())["job"]["name"]
+            run(["render", str(result), "--png", str(IMAGES.relative_to(ROOT) / f"{name}_scene.png")])
+    for path in sorted(IMAGES.glob("*.png")):
+        print(f"{path.relative_to(ROOT)}: {path.stat().st_size // 1024} KB")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
