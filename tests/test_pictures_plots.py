@@ -170,7 +170,7 @@ def test_phase_one_gets_its_own_panel_and_a_shaded_span():
     line = [l for l in main.get_lines() if l.get_label().startswith("rank 1")][0]
     # the main flow starts where phase one ended: iteration 3 of the start
     assert list(line.get_xdata()) == [3, 4, 5]
-    assert any(p.get_label() == "phase one" for p in main.patches)
+    assert any(p.get_label() == "phase one (rank 1)" for p in main.patches)
     assert len(quality_figure(_synthetic(phase_one=False)).axes) == 1
 
 

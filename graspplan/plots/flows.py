@@ -95,11 +95,14 @@ def quality_figure(data: FlowTraces, width: int = 900, height: int = 420):
         _finish(axes, "phase one: into force closure", "fc_margin")
     axes = figure.add_subplot(1, panels, panels)
     _draw_series(axes, traces, lambda t: t.flow.values, _phase_one_length)
-    longest = max((_phase_one_length(t) for t in with_phase_one), default=0)
-    if longest:
-        axes.axvspan(0, longest, color="0.9", zorder=0, label="phase one")
+    best = next((t for t in with_phase_one if t.rank == 1), None)
+    span = _phase_one_length(best) if best is not None else max((_phase_one_length(t) for t in with_phase_one), default=0)
+    if span:
+        label = "phase one (rank 1)" if best is not None else "phase one (longest)"
+        axes.axvspan(0, span, color="0.9", zorder=0, label=label)
     sense = f" ({data.sense})" if data.sense else ""
-    _finish(axes, f"{data.name}: {data.quality}{sense} along the flow", data.quality)
+    _finish(axes, f"{data.quality}{sense} along the flow", data.quality)
+    figure.suptitle(data.name, fontsize=11)
     figure.tight_layout()
     return figure
 
@@ -187,6 +190,7 @@ def merit_figure(data: FlowTraces, width: int = 900, height: int = 420):
         else:
             _draw_margin(axes, data, traces)
             _finish(axes, "force-closure margin along the flow", "fc_margin")
+    figure.suptitle(data.name, fontsize=11)
     figure.tight_layout()
     return figure
 
