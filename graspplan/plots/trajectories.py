@@ -132,7 +132,8 @@ def trajectory_figure(data: FlowTraces, width: int = 1200, height: int = 480, vi
         set_equal_box(axes, vertices.min(axis=0), vertices.max(axis=0))
         axes.set_title(f"view {column}", fontsize=9)
     _legend(figure, data, bool(paths))
-    figure.suptitle(f"{data.name}: contact trajectories ({data.quality})", fontsize=11)
+    what = "contact trajectories" if paths else "contacts"
+    figure.suptitle(f"{data.name}: {what} ({data.quality})", fontsize=11)
     figure.subplots_adjust(left=0.0, right=1.0, bottom=0.1, top=0.9, wspace=0.0)
     return figure
 
