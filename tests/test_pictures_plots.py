@@ -235,3 +235,18 @@ def test_importing_graspplan_does_not_import_matplotlib_or_trimesh():
         "assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_damaged_history_is_a_spec_error_naming_the_start(plotted):
+    from graspplan.errors import SpecError
+    from graspplan.plots import traces_from_document
+
+    job, out, plots = plotted["example4_antipodal.yaml"]
+    document = load(out)
+    document["runs"][1] = {"flow": {"value": [1.0]}}
+    with pytest.raises(SpecError, match=r"runs\[1\]: not a start's history"):
+        traces_from_document(document, str(out))
+    document = load(out)
+    document["job"]["contacts"]["count"] = "two"
+    with pytest.raises(SpecError, match=r"job.contacts.count"):
+        traces_from_document(document, str(out))

@@ -167,7 +167,10 @@ def check_result(document, file: str = "<result>") -> dict:
 
 def surface_of_result(document: dict, file: str = "<result>", base_dir: Path | None = None):
     """The result's job (as understood) with its surface and contact template, rebuilt."""
-    job = parse_job(document["job"], file)
+    try:
+        job = parse_job(document["job"], file)
+    except SpecError as error:
+        raise SpecError(file, "job." + error.key if error.key else "job", error.message) from None
     surface = build_surface(job, file, base_dir)
     return job, surface, ContactTemplate.from_job(job, surface)
 
@@ -195,14 +198,24 @@ def traces_from_document(document: dict, file: str = "<result>", base_dir: Path 
         grasps.append(Grasp(rank, start, points, normals, math.nan if value is None else float(value)))
     k = template.count
     traces = []
-    for run in document.get("runs") or []:
-        phases = []
-        for kind, quality in (("phase_one", "fc_margin"), ("flow", job.quality)):
-            part = run.get(kind)
-            if not part or "value" not in part:
-                continue
-            phases.append(Phase(kind, quality, _values(part["value"]), _array(part.get("points"), (k, 3)), part.get("reason", "")))
-        start = int(run["start"])
-        traces.append(Trace(start, bool(run.get("ok", True)), tuple(phases), ranks.get(start)))
+    runs = document.get("runs") or []
+    if not isinstance(runs, list):
+        raise SpecError(file, "runs", "must be a list of starts")
+    for index, run in enumerate(runs):
+        try:
+            traces.append(_trace(run, job.quality, k, ranks))
+        except (KeyError, TypeError, ValueError, AttributeError):
+            raise SpecError(file, f"runs[{index}]", "not a start's history (start, flow.value, flow.points)") from None
     sense = document["grasps"][0].get("quality", {}).get("sense", "")
     return FlowTraces(job.name or Path(file).stem, surface, template, job.quality, sense, traces, grasps)
+
+
+def _trace(run: dict, quality: str, k: int, ranks: dict) -> Trace:
+    phases = []
+    for kind, name in (("phase_one", "fc_margin"), ("flow", quality)):
+        part = run.get(kind)
+        if not part or "value" not in part:
+            continue
+        phases.append(Phase(kind, name, _values(part["value"]), _array(part.get("points"), (k, 3)), part.get("reason", "")))
+    start = int(run["start"])
+    return Trace(start, bool(run.get("ok", True)), tuple(phases), ranks.get(start))
