@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from . import optimize
+from . import batch, optimize
 
 app = typer.Typer(
     name="graspplan",
@@ -26,6 +26,7 @@ def _root() -> None:
 
 
 app.command("optimize")(optimize.optimize)
+app.command("batch")(batch.batch)
 
 
 def main() -> None:

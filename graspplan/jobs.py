@@ -1,0 +1,110 @@
+"""Job kinds: which runner a job file goes to, from an explicit table.
+
+A job's kind is named by the one top-level section that marks it (``fixture:``, ``servo:``); a job
+with none of them is a grasp optimisation. Each kind maps to a runner
+``run(job, file, base_dir) -> Outcome``: the result document to write and the few fields a batch
+summary shows. Runners are plain functions looked up in :data:`RUNNERS` (no dispatch by name on
+strings from the job).
+
+To add a kind: write its runner here (a few lines around the library call) and add one line to
+:data:`RUNNERS` and, when a section marks it, one entry to :data:`SECTIONS`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from .optimize import run_job
+from .spec import Job
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a runner hands back.
+
+    Attributes
+    ----------
+    document : dict
+        The whole result document (serialised with :func:`graspplan.result.to_json`).
+    best_quality : float or None
+        The best value of the job's quality function (None when the kind has none).
+    force_closure : bool or None
+        Whether the best grasp is in force closure (None when the kind does not say).
+    """
+
+    document: dict
+    best_quality: float | None = None
+    force_closure: bool | None = None
+
+
+Runner = Callable[[Job, str, Path], Outcome]
+
+
+def best_grasp_fields(document: dict) -> tuple[Any, Any]:
+    """(quality value, force closure) of the first-ranked grasp of a result document, if any."""
+    grasps = document.get("grasps") or []
+    if not grasps:
+        return None, None
+    first = grasps[0]
+    return first.get("quality", {}).get("value"), first.get("force_closure")
+
+
+def run_optimize(job: Job, file: str, base_dir: Path) -> Outcome:
+    """A grasp optimisation (``graspplan optimize``), its starts run one after another."""
+    document = run_job(job, file, base_dir, workers=1).document
+    return Outcome(document, *best_grasp_fields(document))
+
+
+#: the kind of a job with no marking section
+DEFAULT_KIND = "optimize"
+
+#: top-level section -> kind, checked in this order (a job with several sections is a SpecError)
+SECTIONS: dict[str, str] = {
+    "fixture": "fixture",
+    "servo": "servo",
+}
+
+#: kind -> runner. The lead registers new kinds here, one line each, e.g.
+#: ``"servo": run_servo_job,`` and ``"fixture": run_fixture_job,`` once their runners exist.
+RUNNERS: dict[str, Runner] = {
+    "optimize": run_optimize,
+}
+
+
+#: modules the runners import on first use (``scipy.optimize`` costs about 1.3 s): a batch imports them
+#: once before it forks its pool workers, so the workers share them instead of each importing them
+WORKER_IMPORTS: tuple[str, ...] = ("scipy.optimize",)
+
+
+def preload() -> None:
+    """Import :data:`WORKER_IMPORTS` in this process."""
+    import importlib
+
+    for name in WORKER_IMPORTS:
+        importlib.import_module(name)
+
+
+def job_kind(data: Any) -> str:
+    """The kind of a job given as plain data (what ``yaml.safe_load`` returned).
+
+    A mapping with none of the marking sections is an optimisation; anything else is left to the
+    spec parser to reject.
+    """
+    if not isinstance(data, dict):
+        return DEFAULT_KIND
+    marked = [kind for section, kind in SECTIONS.items() if section in data]
+    return marked[0] if len(marked) == 1 else (DEFAULT_KIND if not marked else "+".join(marked))
+
+
+def runner_for(kind: str, file: str) -> Runner:
+    """The runner of ``kind``; an unknown or mixed kind is a SpecError naming the file."""
+    from .errors import SpecError
+
+    try:
+        return RUNNERS[kind]
+    except KeyError:
+        if "+" in kind:
+            raise SpecError(file, "", f"a job has at most one of the sections {', '.join(SECTIONS)}; found {kind.replace('+', ', ')}") from None
+        raise SpecError(file, kind, f"this version of graspplan has no runner for {kind} jobs") from None

@@ -1,0 +1,74 @@
+"""Pool and Dask runs of the same batch give the same results (real dask.distributed clusters)."""
+
+from __future__ import annotations
+
+import pytest
+from distributed import LocalCluster
+from typer.testing import CliRunner
+
+from batch_helpers import load_summary, results_without_time, write_job, write_jobs
+from graspplan.batch import BatchError, Engine, run_batch
+from graspplan.batch.plan import BATCH_KEY
+from graspplan.cli.main import app
+from graspplan.optimize import run_job
+from graspplan.spec import load_job
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as running:
+        yield running
+
+
+@pytest.fixture(scope="module")
+def jobs(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("jobs")
+    files = write_jobs(folder, 4)
+    write_job(folder / "sphere.yaml", radii=(1.0, 1.0, 1.0), quality="simplified_max_transfer", starts=3)
+    return sorted(folder.glob("*.yaml"))
+
+
+def test_pool_and_dask_give_the_same_results(tmp_path, jobs, cluster):
+    one = run_batch(jobs, tmp_path / "one", Engine(workers=1))
+    two = run_batch(jobs, tmp_path / "two", Engine(workers=2))
+    dask = run_batch(jobs, tmp_path / "dask", Engine(scheduler=cluster.scheduler_address))
+    for report in (one, two, dask):
+        assert [row.status for row in report.rows] == ["done"] * len(jobs)
+    reference = results_without_time(tmp_path / "one")
+    assert len(reference) == len(jobs)
+    assert results_without_time(tmp_path / "two") == reference
+    assert results_without_time(tmp_path / "dask") == reference
+    assert [r.best_quality for r in dask.rows] == [r.best_quality for r in one.rows]
+
+
+def test_batch_result_is_the_single_job_result(tmp_path, jobs):
+    """The batch adds only its own block: the rest is what ``run_job`` computes for the job alone."""
+    run_batch(jobs[:1], tmp_path, Engine(workers=1))
+    [document] = results_without_time(tmp_path).values()
+    block = document.pop(BATCH_KEY)
+    alone = run_job(load_job(jobs[0]), str(jobs[0]), jobs[0].parent).document
+    alone["stats"].pop("seconds")
+    from graspplan.result import clean
+
+    assert document == clean(alone)
+    assert block["kind"] == "optimize"
+    assert block["best_quality"] == document["grasps"][0]["quality"]["value"]
+
+
+def test_cli_runs_on_a_scheduler_address_and_on_a_local_dask_cluster(tmp_path, jobs, cluster):
+    runner = CliRunner()
+    folder = str(jobs[0].parent)
+    first = runner.invoke(app, ["batch", folder, "-o", str(tmp_path / "address"), "--scheduler", cluster.scheduler_address])
+    assert first.exit_code == 0, first.stderr
+    assert f"dask scheduler {cluster.scheduler_address}" in first.stderr
+    local = runner.invoke(app, ["batch", folder, "-o", str(tmp_path / "local"), "--dask-local", "--workers", "1"])
+    assert local.exit_code == 0, local.stderr
+    assert "local dask cluster, 1 workers" in local.stderr
+    assert load_summary(tmp_path / "local")["engine"] == "local dask cluster, 1 workers"
+    assert results_without_time(tmp_path / "local") == results_without_time(tmp_path / "address")
+
+
+def test_unreachable_scheduler_is_a_batch_error(tmp_path, jobs):
+    with pytest.raises(BatchError, match="cannot reach the Dask scheduler tcp://127.0.0.1:9"):
+        run_batch(jobs, tmp_path, Engine(scheduler="tcp://127.0.0.1:9", connect_timeout=0.5))
+    assert not (tmp_path / "summary.json").exists()
