@@ -160,12 +160,12 @@ def _remove(path: Path) -> None:
 def _claimed(outdir: Path):
     """Make ``outdir`` usable and hold it for this batch: created, writable, locked against a second
     batch, and cleared of temporary files a killed batch left behind."""
+    if outdir.exists() and not outdir.is_dir():
+        raise BatchError(f"{outdir}: not a folder")
     try:
         outdir.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise BatchError(f"{outdir}: cannot create the output folder ({error.strerror or error})") from None
-    if not outdir.is_dir():
-        raise BatchError(f"{outdir}: not a folder")
     try:
         handle = os.open(outdir / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
     except OSError as error:

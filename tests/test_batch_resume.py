@@ -1,0 +1,113 @@
+"""Resume: unchanged jobs are skipped, changed ones run again; a killed batch loses nothing on rerun."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import graspplan.batch.plan
+from batch_helpers import job_data, load_summary, statuses, write_job, write_jobs
+from graspplan.batch import Engine, run_batch
+from graspplan.batch.plan import content_hash, plan_jobs
+
+
+def _mtimes(outdir: Path) -> dict:
+    return {p.name: p.stat().st_mtime_ns for p in outdir.glob("job-*.json")}
+
+
+def test_rerun_skips_unchanged_jobs_and_runs_changed_ones(tmp_path):
+    files = write_jobs(tmp_path / "jobs", 3)
+    out = tmp_path / "out"
+    first = run_batch(files, out, Engine(workers=2))
+    assert [r.status for r in first.rows] == ["done"] * 3
+    before = _mtimes(out)
+
+    again = run_batch(files, out, Engine(workers=2))
+    assert [r.status for r in again.rows] == ["skipped"] * 3
+    assert _mtimes(out) == before
+    assert [r.best_quality for r in again.rows] == [r.best_quality for r in first.rows]
+
+    write_job(files[1], name="job-01", seed=7)  # an edited job
+    edited = run_batch(files, out, Engine(workers=2))
+    assert [r.status for r in edited.rows] == ["skipped", "done", "skipped"]
+    after = _mtimes(out)
+    assert after["job-00.json"] == before["job-00.json"] and after["job-02.json"] == before["job-02.json"]
+    assert after["job-01.json"] != before["job-01.json"]
+    assert json.loads((out / "job-01.json").read_text())["job"]["search"]["seed"] == 7
+
+    forced = run_batch(files, out, Engine(workers=2), force=True)
+    assert [r.status for r in forced.rows] == ["done"] * 3
+
+
+def test_content_hash_covers_referenced_files_and_version(tmp_path, monkeypatch):
+    mesh = tmp_path / "meshes" / "part.stl"
+    mesh.parent.mkdir()
+    mesh.write_bytes(b"solid part\nendsolid part\n")
+    data = job_data()
+    data["object"] = {"mesh": {"path": "meshes/part.stl"}}
+    job = tmp_path / "part.yaml"
+    job.write_text(json.dumps(data))  # JSON is YAML
+    [entry] = plan_jobs([job], tmp_path / "out")
+    assert entry.content_hash == content_hash(job, data)
+
+    os.utime(mesh, (0, 0))  # touching a file without changing it changes nothing
+    assert content_hash(job, data) == entry.content_hash
+    mesh.write_bytes(b"solid part\n  facet\nendsolid part\n")  # an edited mesh
+    edited = content_hash(job, data)
+    assert edited != entry.content_hash
+    mesh.unlink()  # a missing file differs from every content, the empty one included
+    missing = content_hash(job, data)
+    mesh.write_bytes(b"")
+    assert len({edited, missing, content_hash(job, data)}) == 3
+    mesh.write_bytes(b"solid part\n  facet\nendsolid part\n")
+    assert content_hash(job, data) == edited
+    monkeypatch.setattr(graspplan.batch.plan, "__version__", "99.0")
+    assert content_hash(job, data) != edited  # another graspplan version runs every job again
+
+
+def test_job_referencing_files_elsewhere_in_the_tree(tmp_path):
+    """Every key named ``path`` counts, at any depth and inside lists."""
+    from graspplan.batch.plan import referenced_paths
+
+    data = {"object": {"mesh": {"path": "a.stl"}}, "fixture": {"parts": [{"path": "b.stl"}, {"name": "x"}]}, "path": 3}
+    assert list(referenced_paths(data)) == [("object.mesh.path", "a.stl"), ("fixture.parts[0].path", "b.stl")]
+
+
+def _slow_jobs(folder: Path, count: int) -> list[Path]:
+    return write_jobs(folder, count, starts=4, iterations=100)
+
+
+def test_killed_batch_resumes_without_losing_or_repeating_work(tmp_path):
+    files = _slow_jobs(tmp_path / "jobs", 5)
+    out = tmp_path / "out"
+    command = [str(Path(sys.executable).parent / "graspplan"), "batch", str(tmp_path / "jobs"), "-o", str(out), "--workers", "1"]
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not list(out.glob("job-*.json")):
+        assert process.poll() is None, process.stderr.read().decode()
+        time.sleep(0.01)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    process.stderr.close()
+
+    kept = _mtimes(out)
+    assert 1 <= len(kept) < len(files), "kill the batch while it is still running (make the jobs slower)"
+    for name in kept:  # every result that is there is whole
+        assert json.loads((out / name).read_text())["batch"]["content_hash"].startswith("sha256:")
+    assert not (out / "summary.json").exists()
+
+    rerun = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert rerun.returncode == 0, rerun.stderr
+    status = statuses(out)
+    assert sorted(status.values()).count("skipped") == len(kept)
+    assert {name for name, s in status.items() if s == "skipped"} == {n[: -len(".json")] for n in kept}
+    assert all(s in ("done", "skipped") for s in status.values())
+    assert _mtimes(out) | kept == _mtimes(out)  # nothing finished before the kill was written again
+    assert len(_mtimes(out)) == len(files)
+    assert not list(out.glob(".*.tmp"))
+    assert load_summary(out)["totals"] == {"jobs": 5, "done": 5 - len(kept), "skipped": len(kept), "failed": 0, "interrupted": 0}
