@@ -10,6 +10,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 import graspplan.batch.plan
 from batch_helpers import job_data, load_summary, statuses, write_job, write_jobs
 from graspplan.batch import Engine, run_batch
@@ -78,10 +80,32 @@ def test_job_referencing_files_elsewhere_in_the_tree(tmp_path):
     assert list(referenced_paths(data)) == [("object.mesh.path", "a.stl"), ("fixture.parts[0].path", "b.stl")]
 
 
+def _children(pid: int) -> list[int]:
+    children = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                children.append(int(entry.name))
+    return children
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
 def _slow_jobs(folder: Path, count: int) -> list[Path]:
     return write_jobs(folder, count, starts=4, iterations=100)
 
 
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads processes from /proc")
 def test_killed_batch_resumes_without_losing_or_repeating_work(tmp_path):
     files = _slow_jobs(tmp_path / "jobs", 5)
     out = tmp_path / "out"
@@ -91,9 +115,18 @@ def test_killed_batch_resumes_without_losing_or_repeating_work(tmp_path):
     while time.monotonic() < deadline and not list(out.glob("job-*.json")):
         assert process.poll() is None, process.stderr.read().decode()
         time.sleep(0.01)
-    os.killpg(process.pid, signal.SIGKILL)
+    workers = _children(process.pid)
+    assert workers, "the pool's worker processes are children of the batch process"
+    os.kill(process.pid, signal.SIGKILL)  # the batch process only: its pool workers must follow
     process.wait()
     process.stderr.close()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(_alive(pid) for pid in workers):
+        time.sleep(0.05)
+    orphans = [pid for pid in workers if _alive(pid)]
+    if orphans:
+        os.killpg(process.pid, signal.SIGKILL)
+    assert not orphans, "pool workers outlived the killed batch"
 
     kept = _mtimes(out)
     assert 1 <= len(kept) < len(files), "kill the batch while it is still running (make the jobs slower)"
@@ -111,3 +144,28 @@ def test_killed_batch_resumes_without_losing_or_repeating_work(tmp_path):
     assert len(_mtimes(out)) == len(files)
     assert not list(out.glob(".*.tmp"))
     assert load_summary(out)["totals"] == {"jobs": 5, "done": 5 - len(kept), "skipped": len(kept), "failed": 0, "interrupted": 0}
+
+
+def test_ctrl_c_keeps_finished_results_and_leaves_no_partial_file(tmp_path):
+    files = _slow_jobs(tmp_path / "jobs", 6)
+    out = tmp_path / "out"
+    command = [str(Path(sys.executable).parent / "graspplan"), "batch", str(tmp_path / "jobs"), "-o", str(out), "--workers", "2"]
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not list(out.glob("job-*.json")):
+        assert process.poll() is None, process.stderr.read()
+        time.sleep(0.01)
+    os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole process group
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode == 130, stderr
+    assert "interrupted" in stderr
+    summary = load_summary(out)
+    assert summary["interrupted"] is True
+    kept = _mtimes(out)
+    finished = {row["name"] for row in summary["jobs"] if row["status"] == "done"}
+    assert finished == {name[: -len(".json")] for name in kept} and 1 <= len(finished) < len(files)
+    assert {row["status"] for row in summary["jobs"]} <= {"done", "interrupted"}
+    assert not list(out.glob(".*.tmp"))
+    rerun = run_batch(files, out, Engine(workers=2))
+    assert {r.name for r in rerun.rows if r.status == "skipped"} == finished
+    assert _mtimes(out) | kept == _mtimes(out)

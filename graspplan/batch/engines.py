@@ -11,6 +11,7 @@ import multiprocessing
 import os
 import signal
 import threading
+import warnings
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Iterator
@@ -120,7 +121,9 @@ def _run_on_dask(tasks: list[Task], engine: Engine) -> Iterator[tuple[int, TaskR
         if engine.scheduler:
             client = Client(engine.scheduler, timeout=f"{engine.connect_timeout}s")
         else:
-            cluster = LocalCluster(n_workers=engine.workers, threads_per_worker=1, processes=True, dashboard_address=None)
+            with warnings.catch_warnings():  # the scheduler's health endpoint moves off a busy port 8787: fine
+                warnings.filterwarnings("ignore", message="Port .* is already in use")
+                cluster = LocalCluster(n_workers=engine.workers, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
     except (OSError, TimeoutError) as error:
         if cluster is not None:
