@@ -5,6 +5,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import signal
 
 import pytest
 from typer.testing import CliRunner
@@ -73,18 +74,23 @@ def test_failures_are_isolated_and_listed(tmp_path, monkeypatch):
     (jobs / "broken.yaml").write_text("object: [\n")
     write_job(jobs / "inapplicable.yaml", quality="no_such_quality")
     write_job(jobs / "crash.yaml", name="crash")
-    # a kind whose runner raises an arbitrary exception (the forked pool workers inherit the table)
+    write_job(jobs / "dies.yaml", name="dies")
+    # runners that raise an arbitrary exception, or kill their worker (the forked workers inherit the table)
     monkeypatch.setitem(graspplan.jobs.RUNNERS, "optimize", _explode_named("crash"))
     result = invoke(jobs, "-o", tmp_path / "out", "--workers", "2")
     assert result.exit_code == 1
     status = statuses(tmp_path / "out")
-    assert status == {"badkey": "failed", "broken": "failed", "crash": "failed", "inapplicable": "failed", "job-00": "done", "job-01": "done"}
+    assert status == {
+        "badkey": "failed", "broken": "failed", "crash": "failed", "dies": "failed", "inapplicable": "failed",
+        "job-00": "done", "job-01": "done",
+    }  # fmt: skip
     errors = {row["name"]: row["error"] for row in load_summary(tmp_path / "out")["jobs"]}
     assert errors["badkey"] == f"{jobs / 'badkey.yaml'}: search.startz: unknown key"
     assert errors["broken"] == f"{jobs / 'broken.yaml'}: not valid YAML at line 2"
     assert errors["crash"] == "RuntimeError: the runner broke"
+    assert errors["dies"] == f"the worker process died while running {jobs / 'dies.yaml'}"
     assert errors["inapplicable"].startswith(f"{jobs / 'inapplicable.yaml'}: quality: unknown quality function")
-    assert "4 failed" in result.stderr
+    assert "5 failed" in result.stderr
     for name in ("badkey.yaml: search.startz: unknown key", "broken.yaml: not valid YAML", "crash.yaml: RuntimeError: the runner broke"):
         assert name in result.stderr
     assert sorted(p.name for p in (tmp_path / "out").glob("*.json")) == ["job-00.json", "job-01.json", "summary.json"]
@@ -96,6 +102,8 @@ def _explode_named(name):
     def run(job, file, base_dir):
         if job.name == name:
             _explode(job, file, base_dir)
+        if job.name == "dies":
+            os.kill(os.getpid(), signal.SIGKILL)
         return original(job, file, base_dir)
 
     return run

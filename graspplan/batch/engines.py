@@ -12,7 +12,9 @@ import os
 import signal
 import threading
 import warnings
+from collections import deque
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Iterator
 
@@ -73,31 +75,49 @@ def _pool_worker_setup(parent: int) -> None:
 
 
 def _run_on_pool(tasks: list[Task], workers: int) -> Iterator[tuple[int, TaskResult]]:
+    """``workers`` single-process executors, one task in flight on each: a worker that dies (a crash,
+    the OOM killer) fails exactly the job it was running, and its executor is replaced."""
     if not tasks:
         return
     workers = max(1, min(workers, len(tasks)))
     preload()
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else None
-    pool = ProcessPoolExecutor(
-        workers, mp_context=multiprocessing.get_context(method), initializer=_pool_worker_setup, initargs=(os.getpid(),)
-    )
-    pending = {pool.submit(run_task, task): index for index, task in enumerate(tasks)}
+    context = multiprocessing.get_context(method)
+
+    def executor() -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(1, mp_context=context, initializer=_pool_worker_setup, initargs=(os.getpid(),))
+
+    queue = deque(enumerate(tasks))
+    executors = [executor() for _ in range(workers)]
+    running = {}  # future -> (task index, executor slot)
+
+    def start(slot: int) -> None:
+        if queue:
+            index, task = queue.popleft()
+            running[executors[slot].submit(run_task, task)] = (index, slot)
+
     try:
-        while pending:
-            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for future in sorted(finished, key=pending.get):
-                index = pending.pop(future)
+        for slot in range(workers):
+            start(slot)
+        while running:
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in sorted(finished, key=lambda f: running[f][0]):
+                index, slot = running.pop(future)
                 try:
                     result = future.result()
-                except BaseException as error:  # noqa: BLE001 - a dead worker, not a job's own failure
+                except BrokenProcessPool:
+                    result = TaskResult.failure(f"the worker process died while running {tasks[index].file}")
+                    executors[slot].shutdown(wait=False)
+                    executors[slot] = executor()
+                except BaseException as error:  # noqa: BLE001 - not a job's own failure (run_task catches those)
                     result = TaskResult.failure(f"worker failed: {one_line(error)}")
+                start(slot)
                 yield index, result
     finally:
-        if pending:
-            for future in pending:
-                future.cancel()
-            _stop_workers(pool)
-        pool.shutdown(wait=True, cancel_futures=True)
+        for pool in executors:
+            if running:
+                _stop_workers(pool)
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _stop_workers(pool: ProcessPoolExecutor) -> None:

@@ -118,7 +118,7 @@ def run_batch(files, outdir, engine: Engine = Engine(), force: bool = False, pro
 
 
 def _task(entry: JobEntry) -> Task:
-    return Task(str(entry.file), str(entry.file.parent), entry.data, entry.kind, entry.content_hash)
+    return Task(str(entry.file), str(entry.file.parent.resolve()), entry.data, entry.kind, entry.content_hash)
 
 
 def _finish(entry: JobEntry, result: TaskResult) -> JobReport:
