@@ -9,6 +9,8 @@ cluster of 2 workers (its start-up included).
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -49,19 +51,28 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
         files = write_jobs(scratch / "jobs", options.jobs)
-        best = {name: float("inf") for name in configurations}
+        best = {name: (float("inf"), 0.0) for name in configurations}
+        load = os.getloadavg()[0]
         for round_ in range(options.repeat):
             for name, engine in configurations.items():
+                cpu = _children_cpu()
                 began = time.perf_counter()
                 report = run_batch(files, scratch / f"out-{round_}-{name.replace(' ', '').replace(',', '-')}", engine, force=True)
                 seconds = time.perf_counter() - began
                 assert report.count("done") == len(files), [r.error for r in report.failed]
-                best[name] = min(best[name], seconds)
-    baseline = best["pool, 1 worker"]
-    print(f"{options.jobs} jobs, best of {options.repeat}")
-    print(f"{'engine':<24} {'seconds':>8} {'jobs/s':>8} {'speed-up':>9}")
-    for name, seconds in best.items():
-        print(f"{name:<24} {seconds:8.2f} {options.jobs / seconds:8.2f} {baseline / seconds:8.2f}x")
+                if seconds < best[name][0]:
+                    best[name] = (seconds, _children_cpu() - cpu)
+    baseline = best["pool, 1 worker"][0]
+    print(f"{options.jobs} jobs, best of {options.repeat}; load average {load:.1f} before, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} cores")
+    print(f"{'engine':<24} {'seconds':>8} {'jobs/s':>8} {'speed-up':>9} {'worker CPU s':>13}")
+    for name, (seconds, cpu) in best.items():
+        print(f"{name:<24} {seconds:8.2f} {options.jobs / seconds:8.2f} {baseline / seconds:8.2f}x {cpu:13.2f}")
+
+
+def _children_cpu() -> float:
+    """CPU seconds of this process's finished child processes (the pool's workers; not Dask's nannies)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 if __name__ == "__main__":
