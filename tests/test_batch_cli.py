@@ -88,7 +88,7 @@ def test_failures_are_isolated_and_listed(tmp_path, monkeypatch):
     assert errors["badkey"] == f"{jobs / 'badkey.yaml'}: search.startz: unknown key"
     assert errors["broken"] == f"{jobs / 'broken.yaml'}: not valid YAML at line 2"
     assert errors["crash"] == "RuntimeError: the runner broke"
-    assert errors["dies"] == f"the worker process died while running {jobs / 'dies.yaml'}"
+    assert errors["dies"] == "its worker process died (killed or crashed) while running it"
     assert errors["inapplicable"].startswith(f"{jobs / 'inapplicable.yaml'}: quality: unknown quality function")
     assert "5 failed" in result.stderr
     for name in ("badkey.yaml: search.startz: unknown key", "broken.yaml: not valid YAML", "crash.yaml: RuntimeError: the runner broke"):

@@ -106,7 +106,7 @@ def _run_on_pool(tasks: list[Task], workers: int) -> Iterator[tuple[int, TaskRes
                 try:
                     result = future.result()
                 except BrokenProcessPool:
-                    result = TaskResult.failure(f"the worker process died while running {tasks[index].file}")
+                    result = TaskResult.failure("its worker process died (killed or crashed) while running it")
                     executors[slot].shutdown(wait=False)
                     executors[slot] = executor()
                 except BaseException as error:  # noqa: BLE001 - not a job's own failure (run_task catches those)
@@ -157,7 +157,9 @@ def _run_on_dask(tasks: list[Task], engine: Engine) -> Iterator[tuple[int, TaskR
             index = pending.pop(future.key)
             try:
                 result = future.result()
-            except Exception as error:  # noqa: BLE001 - a lost worker (KilledWorker), not a job's own failure
+            except (KeyboardInterrupt, SystemExit):
+                raise
+            except BaseException as error:  # noqa: BLE001 - a lost worker (KilledWorker), not a job's own failure
                 result = TaskResult.failure(f"worker failed: {one_line(error)}")
             future.release()
             yield index, result
