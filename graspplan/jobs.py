@@ -66,8 +66,20 @@ SECTIONS: dict[str, str] = {
     "servo": "servo",
 }
 
-#: kind -> runner. The lead registers new kinds here, one line each, e.g.
-#: ``"servo": run_servo_job,`` and ``"fixture": run_fixture_job,`` once their runners exist.
+#: kind -> runner, one line per kind. For the fixture and servo kinds, once their packages are on
+#: main, the runners are (checked against those branches):
+#:
+#:     def run_fixture(job, file, base_dir):
+#:         from .fixture.run import run_fixture_job
+#:         document = run_fixture_job(job, file, base_dir, workers=1).document
+#:         return Outcome(document, *best_grasp_fields(document))
+#:
+#:     def run_servo_job(job, file, base_dir):
+#:         from .servo import run_servo
+#:         document = run_servo(job, file).to_dict()
+#:         return Outcome(document, document["final"]["g3"], None)
+#:
+#: registered here as ``"fixture": run_fixture,`` and ``"servo": run_servo_job,``.
 RUNNERS: dict[str, Runner] = {
     "optimize": run_optimize,
 }

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import fcntl
 import json
 import os
@@ -60,7 +61,10 @@ def test_all_done_then_all_skipped_with_summary(tmp_path):
     assert row["force_closure"] == document["grasps"][0]["force_closure"]
     lines = (tmp_path / "out" / "summary.csv").read_text().splitlines()
     assert lines[0] == ",".join(FIELDS) and len(lines) == 3
-    assert lines[1].split(",")[FIELDS.index("status")] == "skipped"
+    records = list(csv.DictReader(lines))
+    assert [r["status"] for r in records] == ["skipped", "skipped"]
+    assert float(records[0]["best_quality"]) == row["best_quality"]
+    assert records[0]["seconds"] == "" and records[0]["content_hash"] == row["content_hash"]
 
 
 def _explode(job, file, base_dir):

@@ -25,8 +25,11 @@ def _mtimes(outdir: Path) -> dict:
 def test_rerun_skips_unchanged_jobs_and_runs_changed_ones(tmp_path):
     files = write_jobs(tmp_path / "jobs", 3)
     out = tmp_path / "out"
-    first = run_batch(files, out, Engine(workers=2))
+    events = []
+    first = run_batch(files, out, Engine(workers=2), progress=events.append)
     assert [r.status for r in first.rows] == ["done"] * 3
+    assert [(e.finished, e.failed, e.total, e.skipped) for e in events] == [(i, 0, 3, 0) for i in range(4)]
+    assert events[0].last is None and {e.last.name for e in events[1:]} == {"job-00", "job-01", "job-02"}
     before = _mtimes(out)
 
     again = run_batch(files, out, Engine(workers=2))
@@ -35,7 +38,9 @@ def test_rerun_skips_unchanged_jobs_and_runs_changed_ones(tmp_path):
     assert [r.best_quality for r in again.rows] == [r.best_quality for r in first.rows]
 
     write_job(files[1], name="job-01", seed=7)  # an edited job
-    edited = run_batch(files, out, Engine(workers=2))
+    events.clear()
+    edited = run_batch(files, out, Engine(workers=2), progress=events.append)
+    assert [(e.finished, e.total, e.skipped) for e in events] == [(0, 1, 2), (1, 1, 2)]
     assert [r.status for r in edited.rows] == ["skipped", "done", "skipped"]
     after = _mtimes(out)
     assert after["job-00.json"] == before["job-00.json"] and after["job-02.json"] == before["job-02.json"]
