@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from . import evaluate, export, optimize, servo, verify
+from . import batch, evaluate, export, optimize, render, servo, verify
 
 app = typer.Typer(
     name="graspplan",
@@ -30,6 +30,8 @@ app.command("evaluate")(evaluate.evaluate)
 app.command("verify")(verify.verify)
 app.command("export")(export.export)
 app.command("servo")(servo.servo)
+app.command("render")(render.render)
+app.command("batch")(batch.batch)
 
 
 def main() -> None:
