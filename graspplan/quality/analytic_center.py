@@ -48,7 +48,9 @@ from .base import Evaluation, QualityFunction, Sense, register
 from .margin import solve_margin
 
 _LOG4 = float(np.log(4.0))
+_SHORT = 6  # iterations of the short ascent from every seed
 _FINISHED = 6  # seeds run to convergence after the short ascent from all of them
+_MERGE = float(np.cos(0.02))  # seeds this close in direction to a better one stop (same maximum)
 
 
 def barrier_matrices(contacts: ContactSet):
@@ -290,9 +292,13 @@ def _solve_each(systems: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         return out
 
 
-def _ascend(dual: _Dual, lam: np.ndarray, iterations: int, tolerance: float = 1e-13):
+def _ascend(dual: _Dual, lam: np.ndarray, iterations: int, tolerance: float = 1e-13, merge: float | None = None):
     """Monotone ascent of psi from every row of lam (s, 6), until the predicted increase
     ``g^T step`` is below ``tolerance * (1 + |psi|)``.
+
+    ``merge``: a seed whose direction ``lambda / |lambda|`` comes within this cosine of a seed with
+    a larger psi stops (both are climbing to the same maximum; near the edge of force closure that
+    climb along the horn of the domain is long).
 
     Returns ``(psi (s,), lam (s, 6), x (s, n), stationarity residual (s,))``."""
     value, x, H = dual.value(lam)
@@ -316,6 +322,9 @@ def _ascend(dual: _Dual, lam: np.ndarray, iterations: int, tolerance: float = 1e
         slope = np.sum(g * step, axis=1)
         done |= ~healthy | ~np.isfinite(slope)
         done |= slope <= tolerance * (1.0 + np.abs(value))
+        if merge is not None:
+            follows = (w @ w.T > merge) & (value[None, :] > value[:, None])
+            done |= np.any(follows, axis=1)
         step[done] = 0.0
         active = ~done
         if not np.any(active):
@@ -324,17 +333,21 @@ def _ascend(dual: _Dual, lam: np.ndarray, iterations: int, tolerance: float = 1e
         pending = active.copy()
         new_lam, new_value = lam.copy(), value.copy()
         for _ in range(40):
-            trial = lam + t[:, None] * step
+            rows = np.flatnonzero(pending)  # only the seeds still searching are evaluated
+            trial = lam[rows] + t[rows, None] * step[rows]
             trial_value = dual.value(trial, hessian=False)[0]
-            accept = pending & (trial_value >= value + 1e-4 * t * slope)
-            new_lam[accept], new_value[accept] = trial[accept], trial_value[accept]
-            pending &= ~accept
+            good = trial_value >= value[rows] + 1e-4 * t[rows] * slope[rows]
+            accepted = rows[good]
+            new_lam[accepted], new_value[accepted] = trial[good], trial_value[good]
+            pending[accepted] = False
             if not np.any(pending):
                 break
             t[pending] *= 0.5
         done |= pending  # no acceptable step: converged to rounding
         lam, value = new_lam, new_value
-        _, x, H = dual.value(lam)
+        moving = ~done
+        if np.any(moving):
+            _, x[moving], H[moving] = dual.value(lam[moving])
     return value, lam, x, residual
 
 
@@ -402,7 +415,7 @@ def _bisect_slope(slope, finite, limit):
     while not np.all(finite | (slope(high) < 0)):
         high = np.where(finite | (slope(high) < 0), high, 2.0 * high)
     low = np.zeros(len(limit))
-    for _ in range(45):  # 2^-45 of the interval: the ascent polishes the rest
+    for _ in range(30):  # 2^-30 of the interval: the ascent polishes the rest
         middle = 0.5 * (low + high)
         rising = slope(middle) > 0
         low = np.where(rising, middle, low)
@@ -462,9 +475,9 @@ def worst_wrench(contacts: ContactSet, internal: np.ndarray, hard_direction: np.
     if hard_direction is not None and np.linalg.norm(hard_direction) > 0:
         directions = np.concatenate([directions, [hard_direction / np.linalg.norm(hard_direction)]])
     # a short ascent from every seed, then the most promising ones to convergence
-    values, lams, xs, residuals = _ascend(dual, ray_starts(dual, directions), 10)
+    values, lams, xs, residuals = _ascend(dual, ray_starts(dual, directions), _SHORT)
     keep = np.argsort(-values)[:_FINISHED]
-    values, lams, xs, residuals = _ascend(dual, lams[keep], 150)
+    values, lams, xs, residuals = _ascend(dual, lams[keep], 150, merge=_MERGE)
     best = int(np.argmax(values))
     value, lam, x = float(values[best]), lams[best], xs[best]
     if not np.isfinite(value):
