@@ -1,7 +1,7 @@
 """Mesh surfaces: the cost of one retraction step, and a 32-start flow on a 20,000-face mesh.
 
     python benchmarks/bench_mesh.py [--quality simplified_analytic_center] [--starts 32] [--workers 2]
-                                    [--max-edge 1.2] [--iterations 300]
+                                    [--config configs/mesh_gearwheel.yaml] [--iterations 300]
 
 Prints two tables. Side by side in the same run:
 
@@ -9,16 +9,16 @@ Prints two tables. Side by side in the same run:
    (local search from the hint triangles), ``project`` with a hint, and trimesh's global closest
    point (``mesh.nearest.on_surface``) with the geometry evaluated the same way; then one batched
    global query for all 32 x 3 contacts, per contact.
-2. multi-start flows of a quality function (any registered name) on the rounded block with a bore
-   (configs/csg_block_with_bore.yaml, remeshed to about 20,000 triangles): one process, then
-   ``--workers`` processes. Target (issue 4): 32 starts under 30 s on 2 cores.
+2. multi-start flows of a quality function (any registered name) on the job's object (default:
+   the remeshed gear wheel of configs/mesh_gearwheel.yaml, 22,856 triangles; the contact model,
+   friction and count are the job's): one process, then ``--workers`` processes.
+   Target (issue 4): 32 starts under 30 s on 2 cores.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +29,7 @@ from graspplan.problem import build_problem
 from graspplan.spec import load_job
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "configs" / "csg_block_with_bore.yaml"
+CONFIG = ROOT / "configs" / "mesh_gearwheel.yaml"
 
 
 def _per_call(function, repeat):
@@ -109,15 +109,14 @@ def main(argv=None):
     parser.add_argument("--quality", default="simplified_analytic_center")
     parser.add_argument("--starts", type=int, default=32)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--max-edge", type=float, default=1.25, help="mesh size of the workpiece (mm)")
+    parser.add_argument("--config", type=Path, default=CONFIG, help="job whose object and contacts are used")
     parser.add_argument("--iterations", type=int, default=300)
     parser.add_argument("--repeat", type=int, default=2000)
     args = parser.parse_args(argv)
-    job = load_job(CONFIG)
-    job = replace(job, object=replace(job.object, csg=replace(job.object.csg, max_edge=args.max_edge)))
+    job = load_job(args.config)
     began = time.perf_counter()
-    problem = build_problem(job, str(CONFIG))
-    print(f"built the workpiece in {time.perf_counter() - began:.2f} s\n")
+    problem = build_problem(job, str(args.config), args.config.parent)
+    print(f"built the object of {args.config.name} in {time.perf_counter() - began:.2f} s\n")
     retraction_table(problem.surface, args.repeat)
     flow_table(problem, args.quality, args.starts, args.workers, args.iterations)
 

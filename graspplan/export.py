@@ -45,6 +45,9 @@ def export_mesh(mesh, output) -> Path:
     try:
         with os.fdopen(handle, "wb") as stream:
             stream.write(data)
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(temporary, 0o666 & ~mask)  # an ordinary file, not mkstemp's private one
         os.replace(temporary, output)
     except BaseException:
         if os.path.exists(temporary):

@@ -1,0 +1,20 @@
+# The gear wheel exactly as shipped by the npm package stl-models (MIT; 2,444 triangles, closed),
+# without smoothing: its long CAD sliver triangles fold under Taubin smoothing, so the normal field
+# is the plain interpolation of its vertex normals (tilted across the flat faces; prefer
+# configs/mesh_gearwheel.yaml, the remeshed gear). Units: mm. See docs/meshes.md.
+name: mesh-gearwheel-original
+object:
+  mesh:
+    path: ../meshes/gearwheel.stl
+    smoothing: {method: none}
+contacts:
+  count: 3
+  model: pcwf
+  mu: 0.5
+quality: simplified_analytic_center
+search:
+  starts: 8
+  seed: 0
+  max_iterations: 200
+output:
+  keep: 3
