@@ -18,6 +18,7 @@ from pydantic.dataclasses import dataclass
 
 from .errors import SpecError
 from .mesh_spec import CsgSpec, MeshSpec
+from .servo.spec import ServoSpec
 
 _CONFIG = ConfigDict(extra="forbid")
 
@@ -137,6 +138,7 @@ class Job:
     torque_scale: TorqueScale = "auto"
     search: SearchSpec = SearchSpec()
     output: OutputSpec = OutputSpec()
+    servo: Optional[ServoSpec] = None
 
 
 _JOB = TypeAdapter(Job)
