@@ -13,7 +13,7 @@ from graspplan.problem import build_problem, build_surface
 from graspplan.spec import load_job, parse_job
 from graspplan.surfaces.mesh_loading import load_mesh
 
-from mesh_fixtures import sphere_mesh, write
+from mesh_fixtures import flat_mesh, nan_mesh, open_mesh, sliver_mesh, sphere_mesh, write
 
 
 def job_file(tmp_path, mesh_section, name="job.yaml", **extra):
@@ -93,32 +93,6 @@ def test_winding_and_inside_out_meshes_are_repaired(tmp_path):
     assert surface.mesh.volume == pytest.approx(mesh.volume, rel=0.05)
     sample = surface.project(np.array([[2.0, 0.0, 0.0]]))
     assert sample.normals[0, 0] > 0.99  # outward
-
-
-def open_mesh():
-    mesh = sphere_mesh(subdivisions=2)
-    return trimesh.Trimesh(mesh.vertices, mesh.faces[3:], process=False)
-
-
-def nan_mesh():
-    mesh = sphere_mesh(subdivisions=2)
-    vertices = mesh.vertices.copy()
-    vertices[7] = np.nan
-    return trimesh.Trimesh(vertices, mesh.faces, process=False)
-
-
-def flat_mesh():
-    """Closed but flat: a square triangulated on both sides (different diagonals), volume zero."""
-    vertices = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
-    faces = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]])
-    return trimesh.Trimesh(vertices, faces, process=False)
-
-
-def sliver_mesh():
-    """A tetrahedron with an extra vertex on an edge: one triangle of zero area."""
-    vertices = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0.5, 0.5, 0.0]])
-    faces = np.array([[0, 2, 4], [0, 4, 1], [0, 1, 3], [0, 3, 2], [1, 4, 3], [4, 2, 3], [1, 2, 4][::-1]])
-    return trimesh.Trimesh(vertices, faces[:6].tolist() + [[1, 4, 2]], process=False)
 
 
 @pytest.mark.parametrize(

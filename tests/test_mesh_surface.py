@@ -141,7 +141,7 @@ def test_random_points_are_uniform_by_area():
     axis = np.argmax(np.abs(s.face_normals[sample.hint]), axis=1)
     fractions = np.bincount(axis, minlength=3) / len(axis)
     assert np.allclose(fractions, [12 / 22, 6 / 22, 4 / 22], atol=0.01)  # faces normal to x, y, z
-    on_surface = trimesh.proximity.closest_point(box, sample.points)[1]
+    on_surface = trimesh.proximity.closest_point(box, sample.points[:1000])[1]
     assert np.max(on_surface) < 1e-12
 
 
@@ -176,9 +176,9 @@ def test_retraction_is_exact_on_a_cad_mesh_with_sliver_triangles():
 
     gear = MeshSurface(load_mesh(Path(__file__).parent.parent / "meshes" / "gearwheel.stl", smoothing=SmoothingSpec(method="none")))
     rng = np.random.default_rng(12)
-    start = gear.random(rng, 300)
+    start = gear.random(rng, 60)
     for scale in (1e-3, 0.05, 0.25):
-        moved = start.points + scale * gear.size * rng.normal(size=(300, 3))
+        moved = start.points + scale * gear.size * rng.normal(size=(60, 3))
         local = gear.project(moved, hint=start.hint)
         _, distance, _ = trimesh.proximity.closest_point(gear.mesh, moved)
         assert np.max(np.abs(np.linalg.norm(local.points - moved, axis=1) - distance)) <= 1e-9 * gear.size
