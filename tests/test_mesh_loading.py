@@ -167,3 +167,10 @@ def test_refinement_splits_long_edges(tmp_path):
     surface = build(job_file(tmp_path, {"path": "coarse.stl", "max_edge": 0.2, "smoothing": {"method": "none"}})).surface
     assert surface.mesh.edges_unique_length.max() <= 0.2 + 1e-12
     assert surface.mesh.is_watertight
+
+
+def test_initial_entries_on_a_mesh_must_be_points(tmp_path):
+    write(sphere_mesh(subdivisions=2), tmp_path / "ball.stl")
+    path = job_file(tmp_path, {"path": "ball.stl"}, search={"initial": [[0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]})
+    with pytest.raises(SpecError, match=r"search\.initial\[0\]: must be an \[x, y, z\] point"):
+        build(path)

@@ -182,3 +182,23 @@ def test_retraction_is_exact_on_a_cad_mesh_with_sliver_triangles():
         local = gear.project(moved, hint=start.hint)
         _, distance, _ = trimesh.proximity.closest_point(gear.mesh, moved)
         assert np.max(np.abs(np.linalg.norm(local.points - moved, axis=1) - distance)) <= 1e-9 * gear.size
+
+
+def test_rigid_motion_of_the_mesh_leaves_the_metrics_unchanged():
+    """Move the file's mesh rigidly: contacts moved with it give the same quality values."""
+    from graspplan.surfaces.csg import rotation_matrix
+
+    base = ellipsoid_mesh((1.0, 2.0, 3.0), subdivisions=3)
+    rotation, shift = rotation_matrix([30.0, -20.0, 75.0]), np.array([5.0, -2.0, 1.0])
+    moved = base.copy()
+    moved.vertices = base.vertices @ rotation.T + shift
+    a, b = surface(base), surface(moved)
+    assert np.allclose(b.center_of_mass, rotation @ a.center_of_mass + shift, atol=1e-9)
+    sample = a.random(np.random.default_rng(13), 3)
+    image = b.project(sample.points @ rotation.T + shift)
+    assert np.allclose(image.normals, sample.normals @ rotation.T, atol=1e-9)
+    for name in ("simplified_analytic_center", "simplified_max_transfer", "triangle_area"):
+        template = ContactTemplate((ContactModel.PCWF,) * 3, np.full(3, 0.5), np.zeros(3), 3.0, (0, 0, 0))
+        first = Problem(a, get(name), template).evaluate(sample, gradient=False).value
+        second = Problem(b, get(name), template).evaluate(image, gradient=False).value
+        assert second == pytest.approx(first, rel=1e-9, abs=1e-12)
