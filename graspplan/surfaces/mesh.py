@@ -19,10 +19,11 @@ point, whose derivative is the projection onto that plane), so the sample's ``ta
 are the face normals and ``Dn v`` is the exact change of the reported normal along any
 displacement ``v`` followed by the retraction (as long as the point stays in its triangle).
 
-Retraction. The closest point on the mesh, found exactly: a bound ``d`` from the triangle of the
-previous position (the hint) and its three neighbours, then every triangle that can lie within
-``d`` (a KD-tree query on the triangles' centroids with radius ``d`` plus the largest triangle
-radius, plus any unusually large triangles), then the nearest of those. Without a hint, trimesh's global query. Ties go to the lowest triangle
+Retraction. The closest point on the mesh, found exactly: a bound ``d`` on the distance (the
+step's length, or the distance to the hint triangle and its three neighbours), then every
+triangle that can lie within ``d`` (KD-tree queries on the triangles' centroids with radius ``d``
+plus the largest triangle radius, per class of triangle sizes), then the nearest of those.
+Without a hint, trimesh's global query. Ties go to the lowest triangle
 index, so results are deterministic.
 """
 
@@ -198,22 +199,23 @@ class MeshSurface(Surface):
         return np.asarray(closest, dtype=float), np.asarray(faces, dtype=np.int64)
 
     def _search_index(self):
-        """KD-tree of the centroids of the ordinary triangles, their largest radius, the large ones.
+        """KD-trees of the triangles' centroids, one per size class: ``[(tree, faces, reach), ...]``.
 
-        A triangle lies within its circumradius-like radius ``r_f`` (largest centroid-to-corner
-        distance) of its centroid, so every triangle within distance d of x is either a large
-        one (``r_f`` above four times the median, always searched) or has its centroid within
-        ``d + r_small`` of x.
+        A triangle lies within its radius ``r_f`` (largest centroid-to-corner distance) of its
+        centroid, so every triangle within distance d of x has its centroid within ``d + reach``
+        of x, ``reach`` the largest radius of its class. Classes (radius up to 4, 16, 64, ...
+        times the median) keep a few long slivers from widening every query.
         """
         if self._index is None:
             from scipy.spatial import cKDTree
 
             centroids = self.triangles.mean(axis=1)
             radius = np.max(np.linalg.norm(self.triangles - centroids[:, None, :], axis=2), axis=1)
-            large = radius > 4.0 * np.median(radius)
-            ordinary = np.flatnonzero(~large)
-            tree = cKDTree(centroids[ordinary])
-            self._index = (tree, ordinary, float(radius[ordinary].max()), np.flatnonzero(large))
+            level = np.maximum(np.ceil(np.log(radius / np.median(radius)) / np.log(4.0)), 1.0).astype(int)
+            self._index = []
+            for value in np.unique(level):
+                faces = np.flatnonzero(level == value)
+                self._index.append((cKDTree(centroids[faces]), faces, float(radius[faces].max())))
         return self._index
 
     def step(self, sample: SurfaceSample, tangent) -> SurfaceSample:
@@ -223,8 +225,7 @@ class MeshSurface(Surface):
         if sample.hint is None or not np.all(np.isfinite(points)):
             return self.project(points, sample.hint)
         bound = np.sqrt((tangent * tangent).sum(axis=1))
-        _, _, reach, _ = self._search_index()
-        if bound.max() > 2.0 * reach:  # a long step: a tighter bound from the hint triangles pays
+        if bound.max() > 2.0 * self._search_index()[0][2]:  # a long step: a tighter bound from the hint triangles pays
             return self.project(points, sample.hint)
         return self.at_faces(*self.local_closest(points, sample.hint, bound))
 
@@ -242,14 +243,14 @@ class MeshSurface(Surface):
             repeated = np.repeat(points, 4, axis=0)
             candidates = closest_points_packed(self.packed[near], repeated)
             bound = np.sqrt(((candidates - repeated) ** 2).sum(axis=1).reshape(k, 4).min(axis=1))
-        tree, ordinary, reach, large = self._search_index()
-        found = tree.query_ball_point(points, bound + reach + 1e-9 * self._size, return_sorted=False)
-        counts = np.array([len(f) for f in found])
-        faces = ordinary[np.concatenate(found).astype(np.int64)] if counts.sum() else np.zeros(0, np.int64)
-        owners = np.repeat(np.arange(k), counts)
-        if len(large):
-            faces = np.concatenate([faces, np.tile(large, k)])
-            owners = np.concatenate([owners, np.repeat(np.arange(k), len(large))])
+        faces, owners = [], []
+        for tree, members, reach in self._search_index():
+            found = tree.query_ball_point(points, bound + reach + 1e-9 * self._size, return_sorted=False)
+            counts = [len(f) for f in found]
+            if sum(counts):
+                faces.append(members[np.concatenate(found).astype(np.int64)])
+                owners.append(np.repeat(np.arange(k), counts))
+        faces, owners = np.concatenate(faces), np.concatenate(owners)
         closest = closest_points_packed(self.packed[faces], points[owners])
         distance = ((closest - points[owners]) ** 2).sum(axis=1)
         order = np.lexsort((faces, distance, owners))  # per point: nearest, then lowest index
