@@ -202,3 +202,21 @@ def test_rigid_motion_of_the_mesh_leaves_the_metrics_unchanged():
         first = Problem(a, get(name), template).evaluate(sample, gradient=False).value
         second = Problem(b, get(name), template).evaluate(image, gradient=False).value
         assert second == pytest.approx(first, rel=1e-9, abs=1e-12)
+
+
+def test_step_is_exact_for_small_and_long_steps(ellipsoid_surface):
+    """``step`` uses the step length as its distance bound; long steps fall back to the hint bound."""
+    s = ellipsoid_surface
+    rng = np.random.default_rng(14)
+    sample = s.random(rng, 50)
+    for scale in (1e-5, 1e-2, 0.3):
+        tangent = scale * s.size * rng.normal(size=(50, 3))
+        stepped = s.step(sample, tangent)
+        _, distance, _ = trimesh.proximity.closest_point(s.mesh, sample.points + tangent)
+        assert np.max(np.abs(np.linalg.norm(stepped.points - sample.points - tangent, axis=1) - distance)) <= 1e-9 * s.size
+    # a hand-made sample off the surface (its step bound is wrong) still lands on the closest point
+    off = type(sample)(sample.points * 1.2, sample.normals, sample.shape, None, sample.hint, sample.tangent_normals)
+    tiny = 1e-9 * rng.normal(size=(50, 3))
+    stepped = s.step(off, tiny)
+    _, distance, _ = trimesh.proximity.closest_point(s.mesh, off.points + tiny)
+    assert np.max(np.abs(np.linalg.norm(stepped.points - off.points - tiny, axis=1) - distance)) <= 1e-9 * s.size

@@ -219,7 +219,11 @@ class MeshSurface(Surface):
         return self._index
 
     def step(self, sample: SurfaceSample, tangent) -> SurfaceSample:
-        """Move along (k, 3) vectors and retract; ``|tangent|`` bounds the distance to the mesh."""
+        """Move along (k, 3) vectors and retract.
+
+        ``sample.points`` lie on the mesh (as in every sample this surface returns), so
+        ``|tangent|`` bounds the moved points' distance to the mesh.
+        """
         tangent = np.asarray(tangent, dtype=float)
         points = sample.points + tangent
         if sample.hint is None or not np.all(np.isfinite(points)):
@@ -238,7 +242,8 @@ class MeshSurface(Surface):
         candidate wins (lowest index on ties).
         """
         k = len(points)
-        if bound is None:
+        given = bound is not None
+        if not given:
             near = np.concatenate([hint[:, None], self.neighbours[hint]], axis=1).ravel()  # (4k,)
             repeated = np.repeat(points, 4, axis=0)
             candidates = closest_points_packed(self.packed[near], repeated)
@@ -250,6 +255,10 @@ class MeshSurface(Surface):
             if sum(counts):
                 faces.append(members[np.concatenate(found).astype(np.int64)])
                 owners.append(np.repeat(np.arange(k), counts))
+        if not faces or len(np.unique(np.concatenate(owners))) < k:
+            if given:  # a bound too small for a point off the mesh: use the hint triangles' own
+                return self.local_closest(points, hint)
+            return self.global_closest(points)  # pragma: no cover - the hint triangles are found
         faces, owners = np.concatenate(faces), np.concatenate(owners)
         closest = closest_points_packed(self.packed[faces], points[owners])
         distance = ((closest - points[owners]) ** 2).sum(axis=1)
@@ -258,8 +267,6 @@ class MeshSurface(Surface):
         starts = np.ones(len(order), dtype=bool)
         starts[1:] = sorted_owners[1:] != sorted_owners[:-1]
         first = order[starts]
-        if len(first) != k:  # pragma: no cover - the triangle giving the bound is always found
-            return self.global_closest(points)
         return closest[first], faces[first]
 
     def at_faces(self, points, faces) -> SurfaceSample:
