@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import SurfaceError
 from .csg import build_workpiece
 from .mesh import MeshSurface
 from .mesh_loading import MeshError, load_mesh
@@ -40,11 +41,5 @@ def build_mesh_surface(spec, file: str = "<job>", base_dir: Path | None = None) 
         raise ValueError(f"not a mesh object: {spec.kind}")
     try:
         return MeshSurface(mesh, name)
-    except MeshError:
-        raise
-    except Exception as error:
-        from ..errors import SurfaceError
-
-        if isinstance(error, SurfaceError):
-            raise MeshError(key, str(error)) from None
-        raise
+    except SurfaceError as error:  # the interpolated normal field is not usable
+        raise MeshError(key, str(error)) from None
