@@ -5,8 +5,9 @@
 Times, for the three-finger experiment (configs/servo_three_fingers.yaml):
 - the control step: one evaluation of the servo law eq. (22) (g3 and its gradient, the rolling
   inversion, the finger velocities) -- what a 1 kHz controller runs each millisecond;
-- the simulated step: a whole Heun step of the simulation (two evaluations of the law, two of
-  Montana's forward equations, the state update);
+- the simulated step: a whole step of the simulation with the default two-step Adams-Bashforth
+  integrator (one evaluation of the law and of Montana's forward equations, the state update),
+  and with Heun's method (two of each);
 each with the closed-form sphere geometry (the default) and, as the baseline in the same run, the
 generic chart path (``Sphere.chart`` / ``at_coords`` / ``Surface.coordinate_gradient``).
 Real-time factor = 1 ms (the control period) / time per step.
@@ -21,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from graspplan.servo.motion import ObjectMotion
 from graspplan.servo.run import build_motion, build_system
 from graspplan.servo.simulate import initial_state, integrate
 from graspplan.spec import load_job
@@ -62,14 +64,16 @@ def measure(steps: int):
                 system.command(state, rotation, position, velocity, angular)
             return steps
 
-        def simulate():
-            integrate(system, motion_short, _state(system, motion_short, spec), spec.time_step, record_every=steps)
-            return steps
+        def simulate(method):
+            def run():
+                state = _state(system, motion_short, spec)
+                integrate(system, motion_short, state, spec.time_step, record_every=steps, method=method)
+                return steps
 
-        from graspplan.servo.motion import ObjectMotion
+            return run
 
         motion_short = ObjectMotion.from_twist(spec.motion.twist, steps * spec.time_step)
-        rows.append((label, _best(control), _best(simulate)))
+        rows.append((label, _best(control), _best(simulate("adams_bashforth")), _best(simulate("heun"))))
     return rows
 
 
@@ -81,17 +85,14 @@ def main():
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"servo loop, 3 fingers, {args.steps} steps per timing, best of 5; {os.cpu_count()} cores, load {load:.2f}")
     print("times per step: wall (CPU of this process); real-time factor = 1 ms / wall time")
-    print(f"{'path':24s} {'control step (eq. 22)':>26s} {'x real time':>12s} {'simulated Heun step':>26s} {'x real time':>12s}")
-    for label, control, simulate in rows:
-        print(
-            f"{label:24s} {control[0] * 1e6:9.1f} us ({control[1] * 1e6:7.1f} us) {1e-3 / control[0]:11.1f}x"
-            f" {simulate[0] * 1e6:9.1f} us ({simulate[1] * 1e6:7.1f} us) {1e-3 / simulate[0]:11.1f}x"
-        )
+    columns = ("control step (eq. 22)", "simulated step, AB2", "simulated step, Heun")
+    print(f"{'path':24s}" + "".join(f" {name:>24s} {'x real':>7s}" for name in columns))
+    for label, *timings in rows:
+        cells = "".join(f" {wall * 1e6:8.1f} us ({cpu * 1e6:7.1f} us) {1e-3 / wall:6.1f}x" for wall, cpu in timings)
+        print(f"{label:24s}{cells}")
     fast, base = rows
-    print(
-        f"closed form vs chart path (CPU): control {base[1][1] / fast[1][1]:.2f}x faster,"
-        f" simulated {base[2][1] / fast[2][1]:.2f}x faster"
-    )
+    ratios = ", ".join(f"{name} {b[1] / f[1]:.2f}x" for name, f, b in zip(columns, fast[1:], base[1:]))
+    print(f"closed form vs chart path (CPU time): {ratios} faster")
 
 
 if __name__ == "__main__":

@@ -120,10 +120,10 @@ def test_object_trajectory_is_followed(three):
     # fingertip centres rise with the object: their contact points stay on the moving ball
     state = three.final_state
     assert np.allclose(state.finger_position[:, 2], 100.0, atol=1e-6)
-    assert np.max(r.residuals[:n]) < 1e-5
+    assert np.max(r.residuals[:n]) < 1e-4  # mm, on a ball of 122 mm, at a 4 ms step
 
 
-def _general_job(time_step, duration=1.0):
+def _general_job(time_step, duration=1.0, integrator="adams_bashforth"):
     """Off the equator, psi != 0, off-equator fingertip contacts, object rotating and moving,
     force term on: nothing is planar."""
     data = yaml.safe_load((CONFIGS / "servo_three_fingers.yaml").read_text())
@@ -138,18 +138,20 @@ def _general_job(time_step, duration=1.0):
         time_step=time_step,
         record_every=1,
         forces={"desired": [5.0, 6.0, 7.0], "compliance": 0.5, "stiffness": 2.0},
+        integrator=integrator,
     )
     return parse_job(data, "general.yaml")
 
 
-def test_contact_residuals_are_small_and_shrink_with_the_time_step():
-    coarse = run_servo(_general_job(0.02))
-    fine = run_servo(_general_job(0.01))
+@pytest.mark.parametrize("integrator", ["adams_bashforth", "heun"])
+def test_contact_residuals_are_small_and_shrink_with_the_time_step(integrator):
+    coarse = run_servo(_general_job(0.02, integrator=integrator))
+    fine = run_servo(_general_job(0.01, integrator=integrator))
     rc, rf = coarse.recorder, fine.recorder
     worst_c = rc.residuals[: rc.size].max(axis=(0, 2))
     worst_f = rf.residuals[: rf.size].max(axis=(0, 2))
-    assert worst_c[0] < 1e-2 and worst_c[1] < 1e-3 and worst_c[2] < 1e-3  # mm, -, -
-    # Heun's method is second order: halving dt divides the residuals by about 4
+    assert worst_c[0] < 5e-2 and worst_c[1] < 5e-3 and worst_c[2] < 5e-3  # mm (ball of 122 mm), -, -
+    # both methods are second order: halving dt divides the residuals by about 4
     assert np.all(worst_f < worst_c / 3.0)
     assert np.all(np.diff(rf.g3[: rf.size]) <= 1e-15)
 

@@ -102,5 +102,5 @@ def run_servo(job: Job, file: str = "<job>", progress=None) -> ServoResult:
         [f.angle for f in spec.fingers],
         force,
     )
-    recorder = integrate(system, motion, state, spec.time_step, spec.record_every, progress)
+    recorder = integrate(system, motion, state, spec.time_step, spec.record_every, progress, spec.integrator)
     return ServoResult(job_to_dict(job), recorder, state, final_normals(system, state))

@@ -1,9 +1,9 @@
 """Time integration of a servo run and its result (``graspplan.servo/1``).
 
-The state (fingertip poses, alpha_o, alpha_f, psi, normal forces) is integrated with Heun's
-method (explicit trapezoidal rule, second order): fingertip poses by ``p += dt p_dot`` and
-``R = exp(dt [omega]x) R`` with the averaged hybrid twist, the contact coordinates by
-Montana's forward equations. The object follows its desired trajectory exactly. The fingertip
+The state (fingertip poses, alpha_o, alpha_f, psi, normal forces) is integrated with a second
+order explicit method (two-step Adams-Bashforth by default, or Heun's): fingertip poses by
+``p += dt p_dot`` and ``R = exp(dt [omega]x) R`` with the combined hybrid twist, the contact
+coordinates by Montana's forward equations. The object follows its desired trajectory exactly. The fingertip
 poses and the contact coordinates are integrated independently, so the *contact residuals*
 (distance between the two contact points, ``|n_o + n_f|``, frame mismatch) measure the
 integration error; they are recorded and shrink like ``dt^2``.
@@ -111,17 +111,35 @@ class Recorder:
         self.size += 1
 
 
-def integrate(system: ServoSystem, motion: ObjectMotion, state: ServoState, time_step: float, record_every: int = 10, progress=None) -> Recorder:
-    """Run the servo loop over the whole motion with Heun's method; ``state`` ends as the final state.
+METHODS = ("adams_bashforth", "heun")
 
-    ``progress``, if given, is called with the fraction done (0 to 1) about a hundred times.
+
+def integrate(
+    system: ServoSystem,
+    motion: ObjectMotion,
+    state: ServoState,
+    time_step: float,
+    record_every: int = 10,
+    progress=None,
+    method: str = "adams_bashforth",
+) -> Recorder:
+    """Run the servo loop over the whole motion; ``state`` ends as the final state.
+
+    ``method``: ``"adams_bashforth"`` (two-step Adams-Bashforth, second order, one evaluation of
+    the servo law per step -- what a 1 kHz controller does; Heun's step starts it and restarts it
+    where the object's twist changes) or ``"heun"`` (explicit trapezoidal rule, second order, two
+    evaluations per step). ``progress``, if given, is called with the fraction done (0 to 1) about
+    a hundred times.
     """
+    if method not in METHODS:
+        raise ValueError(f"unknown integration method {method!r} (one of {', '.join(METHODS)})")
     steps = max(1, math.ceil(motion.duration / time_step - 1e-9))
     dt = motion.duration / steps
     recorder = Recorder(steps // record_every + 2, len(state.angle))
     every = max(1, steps // 100)
     t = 0.0
     stage = state.copy()
+    previous, previous_segment = None, -1
     for step in range(steps + 1):
         t = step * dt
         segment = motion.segment(min(t + 0.5 * dt, motion.duration))
@@ -131,12 +149,16 @@ def integrate(system: ServoSystem, motion: ObjectMotion, state: ServoState, time
                 recorder.record(system, t, state, command, *motion.pose(t, segment))
             if step == steps:
                 break
-            _advance(stage, state, dt, first)
-            _, second = _rates(system, stage, motion, t + dt, segment)
+            if method == "heun" or previous is None or segment != previous_segment:
+                _advance(stage, state, dt, first)
+                _, second = _rates(system, stage, motion, t + dt, segment)
+                increment = tuple(0.5 * (a + b) for a, b in zip(first, second))
+            else:
+                increment = tuple(1.5 * a - 0.5 * b for a, b in zip(first, previous))
         except SurfaceError as error:
             raise SurfaceError(f"at t = {t:.6g} s: {error}") from None
-        average = tuple(0.5 * (a + b) for a, b in zip(first, second))
-        _advance(state, state, dt, average)  # each field is computed from its own old value
+        _advance(state, state, dt, increment)  # each field is computed from its own old value
+        previous, previous_segment = first, segment
         if progress is not None and step % every == 0:
             progress(step / steps)
     if progress is not None:

@@ -10,7 +10,7 @@ radians.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Optional
+from typing import Annotated, Literal, Optional
 
 from pydantic import ConfigDict, Field, model_validator
 from pydantic.dataclasses import dataclass
@@ -110,7 +110,7 @@ class ForcesSpec:
 @dataclass(frozen=True, config=_CONFIG)
 class ServoSpec:
     """The ``servo:`` section. Defaults: ``time_step`` 1 ms (a 1 kHz control loop), every 10th
-    step recorded, no force term."""
+    step recorded, two-step Adams-Bashforth integration, no force term."""
 
     fingertip_radius: PositiveFloat
     fingers: tuple[FingerSpec, ...]
@@ -118,6 +118,7 @@ class ServoSpec:
     gain: PositiveFloat
     time_step: PositiveFloat = 0.001
     record_every: PositiveInt = 10
+    integrator: Literal["adams_bashforth", "heun"] = "adams_bashforth"
     forces: Optional[ForcesSpec] = None
 
 
@@ -141,9 +142,10 @@ def check_servo(spec: ServoSpec, count: int, file: str = "<job>") -> None:
     if steps > MAX_STEPS:
         raise SpecError(file, "servo.time_step", f"gives {steps:.3g} steps, more than {MAX_STEPS}")
     # explicit integration of -lambda grad g3: the Hessian of |sum n_i|^2 in (u, v) is at most 4k
-    # in norm, so lambda * dt * 4k <= 1 keeps every step well inside the stable range
-    if spec.gain * spec.time_step * 4 * k > 1.0:
-        limit = 1.0 / (spec.gain * 4 * k)
+    # in norm, so lambda * dt * 4k <= 1/2 keeps every step inside the stable range of both methods
+    # (Adams-Bashforth 2: lambda * dt * |H| < 1; Heun: < 2)
+    if spec.gain * spec.time_step * 4 * k > 0.5:
+        limit = 0.5 / (spec.gain * 4 * k)
         raise SpecError(file, "servo.time_step", f"must be at most {limit:.3g} s for gain {spec.gain} and {k} fingers")
 
 
