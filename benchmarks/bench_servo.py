@@ -32,9 +32,8 @@ CONFIG = Path(__file__).resolve().parents[1] / "configs" / "servo_three_fingers.
 
 def _state(system, motion, spec):
     fingers = spec.fingers
-    return initial_state(
-        system, motion, [f.object for f in fingers], [f.finger for f in fingers], [f.angle for f in fingers], np.zeros(len(fingers))
-    )
+    coords = [f.object for f in fingers], [f.finger for f in fingers], [f.angle for f in fingers]
+    return initial_state(system, motion, *coords, np.zeros(len(fingers)))
 
 
 def _best(function, repeats=5):

@@ -18,7 +18,9 @@ _STEPS = 1000  # progress bar resolution
 def servo(
     job: Path = typer.Argument(..., help="Job file (YAML) with a servo: section."),
     output: Optional[Path] = typer.Option(None, "-o", "--output", help="Result file (JSON); stdout when omitted."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for PNG plots (g3, distance/perimeter, contacts, fingers)."),
+    plot: Optional[Path] = typer.Option(
+        None, "--plot", help="Folder for PNG plots (g3, distance or perimeter, contacts, fingers)."
+    ),
 ) -> None:
     """Contact-point servoing (paper Sec. VII): move the object along the desired motion while the
     fingertips roll the contacts down the gradient of the simplified g3."""

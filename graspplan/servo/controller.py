@@ -27,7 +27,16 @@ import numpy as np
 from ..contacts import ContactSet
 from ..quality.simplified import SimplifiedAnalyticCenter
 from ..surfaces import Sphere
-from .kinematics import ContactForms, chart_forms, contact_forms, coordinate_gradient, sphere_pair_forms, contact_rates, contact_rotation3, rolling_velocity
+from .kinematics import (
+    ContactForms,
+    chart_forms,
+    contact_forms,
+    contact_rates,
+    contact_rotation3,
+    coordinate_gradient,
+    rolling_velocity,
+    sphere_pair_forms,
+)
 
 # Levi-Civita symbol: cross products of (k, 3) rows as one einsum (a few times faster than
 # stacking components, which matters in the 1 kHz loop)
@@ -164,7 +173,8 @@ class ServoSystem:
         if obj is None:
             obj = self.forms(self.surface, object_coords, "object")
         t = self.template
-        contacts = ContactSet.trusted(obj.points - self.center, obj.normals, t.models, t.mu, t.torsion_mu, t.torque_scale)
+        points = obj.points - self.center
+        contacts = ContactSet.trusted(points, obj.normals, t.models, t.mu, t.torsion_mu, t.torque_scale)
         evaluation = self.quality.evaluate(contacts)
         if self.generic:
             gradient = self.surface.coordinate_gradient(object_coords, evaluation.grad_points, evaluation.grad_normals)
@@ -176,7 +186,8 @@ class ServoSystem:
         """Eq. (22) at ``state`` with the object at pose (rotation, position) moving with the
         hybrid twist (velocity, angular)."""
         if self.spheres:
-            obj, tip = sphere_pair_forms(self.surface.radius, self.fingertip.radius, state.object_coords, state.finger_coords)
+            radii = self.surface.radius, self.fingertip.radius
+            obj, tip = sphere_pair_forms(*radii, state.object_coords, state.finger_coords)
         else:
             obj = self.forms(self.surface, state.object_coords, "object")
             tip = self.forms(self.fingertip, state.finger_coords, "fingertip")
@@ -194,7 +205,8 @@ class ServoSystem:
             push = np.zeros_like(linear_f)
         else:
             push = (self.compliance * (self.desired - state.force))[:, None] * frames[:, :, 2]
-        return Command(g3, gradient, rates, rolling, angular_f, linear_f, push, contact, frames, turn[:, :2, :2], obj, tip)
+        turn2 = turn[:, :2, :2]
+        return Command(g3, gradient, rates, rolling, angular_f, linear_f, push, contact, frames, turn2, obj, tip)
 
     def plant(self, state: ServoState, command: Command, position, velocity, angular):
         """Contact rates from the fingers' actual motion (Montana's forward equations).
@@ -213,7 +225,8 @@ class ServoSystem:
         twist = np.concatenate(
             [np.einsum("kai,ka->ki", frames, slip), np.einsum("kai,ka->ki", frames, omega)], axis=1
         )
-        object_rates, finger_rates, angle_rate = contact_rates(command.obj, command.tip, state.angle, twist, command.turn)
+        rates = contact_rates(command.obj, command.tip, state.angle, twist, command.turn)
+        object_rates, finger_rates, angle_rate = rates
         if self.desired is None:
             force_rate = np.zeros_like(state.force)
         else:

@@ -168,12 +168,13 @@ def sphere_pair_forms(object_radius: float, finger_radius: float, object_coords,
     (the servo loop's fast path): ``(object ContactForms, fingertip ContactForms)``."""
     k = len(object_coords)
     coords = np.concatenate([object_coords, finger_coords])
-    for which, part in (("object", object_coords), ("fingertip", finger_coords)):
-        bad = ~(np.abs(np.cos(part[:, 0])) >= CHART_LIMIT)
-        if bad.any():
-            raise _pole_error(np.asarray(part, dtype=float), bad, which)
     radius = np.repeat([float(object_radius), float(finger_radius)], k)
     both = sphere_forms(radius, coords, check=False)
+    bad = ~(np.abs(both.frames[:, 2, 0]) >= CHART_LIMIT)  # |cos u|
+    if bad.any():
+        for which, part, flags in (("object", object_coords, bad[:k]), ("fingertip", finger_coords, bad[k:])):
+            if flags.any():
+                raise _pole_error(np.asarray(part, dtype=float), flags, which)
     fields = ("points", "frames", "jacobian", "metric", "curvature", "torsion")
     first = ContactForms(*(getattr(both, name)[:k] for name in fields))
     second = ContactForms(*(getattr(both, name)[k:] for name in fields))
@@ -295,5 +296,6 @@ def contact_rates(obj: ContactForms, finger: ContactForms, angle, relative_twist
     object_velocity = _matvec(rotation @ inverse, rolling + _matvec(finger.curvature, v))  # M_o alpha_o_dot
     object_rates = _matvec(inverse2(obj.metric), object_velocity)
     finger_rates = _matvec(inverse2(finger.metric), finger_velocity)
-    angle_rate = omega[:, 2] + (finger.torsion * finger_velocity).sum(axis=1) + (obj.torsion * object_velocity).sum(axis=1)
+    twisting = (finger.torsion * finger_velocity).sum(axis=1) + (obj.torsion * object_velocity).sum(axis=1)
+    angle_rate = omega[:, 2] + twisting
     return object_rates, finger_rates, angle_rate

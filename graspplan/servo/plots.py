@@ -86,7 +86,8 @@ def plot_servo(result, directory) -> list[Path]:
         (line,) = axes.plot(path[:, 0], path[:, 1], linewidth=2.5, label=f"contact {i + 1}")
         axes.plot(*path[0, :2], marker="o", color="k", markersize=4)
         axes.plot(*path[-1, :2], marker="*", color=line.get_color(), markersize=10)
-    axes.set(xlabel="x", ylabel="y", title="Trajectories of the contact points (object frame, top view; o start, * end)")
+    title = "Trajectories of the contact points (object frame, top view; o start, * end)"
+    axes.set(xlabel="x", ylabel="y", title=title)
     axes.set_aspect("equal")
     axes.legend(loc="best", fontsize="small")
     save(figure, "contacts.png")

@@ -41,7 +41,8 @@ def build_system(job: Job, file: str = "<job>", generic: bool = False) -> ServoS
     if spec is None:
         raise SpecError(file, "servo", "a servo job needs a servo section")
     if job.quality != QUALITY:
-        raise SpecError(file, "quality", f"servoing follows the gradient of {QUALITY} (paper Sec. VII), not {job.quality!r}")
+        message = f"servoing follows the gradient of {QUALITY} (paper Sec. VII), not {job.quality!r}"
+        raise SpecError(file, "quality", message)
     surface = build_surface(job, file)
     if not isinstance(surface, StarSurface):
         raise SpecError(file, "object", f"servoing needs a surface with a (u, v) chart, not a {surface.kind}")

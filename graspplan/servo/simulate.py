@@ -39,7 +39,8 @@ def initial_state(system: ServoSystem, motion: ObjectMotion, object_coords, fing
     finger_rotation = rotation @ obj.frames @ contact_rotation3(angle) @ np.transpose(tip.frames, (0, 2, 1))
     contact = position + obj.points @ rotation.T
     finger_position = contact - np.einsum("kij,kj->ki", finger_rotation, tip.points)
-    return ServoState(finger_rotation, finger_position, object_coords, finger_coords, angle, np.array(force, dtype=float))
+    force = np.array(force, dtype=float)
+    return ServoState(finger_rotation, finger_position, object_coords, finger_coords, angle, force)
 
 
 def contact_residuals(system: ServoSystem, state: ServoState, rotation, position):
@@ -50,7 +51,8 @@ def contact_residuals(system: ServoSystem, state: ServoState, rotation, position
     tip = contact_forms(system.fingertip, state.finger_coords, "fingertip")
     object_frames = rotation @ obj.frames @ contact_rotation3(state.angle)
     finger_frames = state.finger_rotation @ tip.frames
-    gap = position + obj.points @ rotation.T - state.finger_position - np.einsum("kij,kj->ki", state.finger_rotation, tip.points)
+    finger_points = state.finger_position + np.einsum("kij,kj->ki", state.finger_rotation, tip.points)
+    gap = position + obj.points @ rotation.T - finger_points
     normal = object_frames[:, :, 2] - finger_frames[:, :, 2]  # z_f = -n_o in both
     frame = object_frames[:, :, 0] - finger_frames[:, :, 0]
     return np.linalg.norm(gap, axis=1), np.linalg.norm(normal, axis=1), np.linalg.norm(frame, axis=1)
@@ -242,7 +244,11 @@ class ServoResult:
 
     def final(self) -> dict:
         contacts = [
-            {"point": _finite(p, "final point"), "normal": _finite(n, "final normal"), "coords": _finite(c, "final coords")}
+            {
+                "point": _finite(p, "final point"),
+                "normal": _finite(n, "final normal"),
+                "coords": _finite(c, "final coords"),
+            }
             for p, n, c in zip(self.final_points, self.final_normals, self.final_state.object_coords)
         ]
         r = self.recorder
@@ -275,4 +281,4 @@ def final_normals(system: ServoSystem, state: ServoState) -> np.ndarray:
     return contact_forms(system.surface, state.object_coords, "object").normals
 
 
-__all__ = ["SCHEMA", "ServoResult", "initial_state", "integrate", "contact_residuals", "rotation_exp", "triangle_perimeter"]
+__all__ = ["SCHEMA", "METHODS", "ServoResult", "initial_state", "integrate", "contact_residuals", "triangle_perimeter"]
