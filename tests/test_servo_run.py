@@ -259,3 +259,32 @@ def test_closed_form_loop_matches_the_chart_path():
     n = fast.size
     for name in ("g3", "object_coords", "finger_coords", "angle", "finger_velocity", "contact"):
         assert np.allclose(getattr(fast, name)[:n], getattr(slow, name)[:n], rtol=1e-9, atol=1e-9), name
+
+
+def _ellipsoid_job(obj):
+    data = yaml.safe_load((CONFIGS / "servo_three_fingers.yaml").read_text())
+    data["object"] = obj
+    data["servo"].update(
+        time_step=0.02,
+        fingers=[{"object": [0.2, 2.5], "finger": [0.1, 0.2], "angle": 0.4}, {"object": [-0.1, -1.7]}, {"object": [0.3, 0.5]}],
+        motion={"twist": [0.0, 0.0, 10.0, 0.0, 0.0, 0.1], "duration": 2.0},
+    )
+    return parse_job(data, "ellipsoid.yaml")
+
+
+def test_an_ellipsoid_runs_through_the_chart_path():
+    result = run_servo(_ellipsoid_job({"ellipsoid": {"radii": [100.0, 120.0, 80.0]}}))
+    r = result.recorder
+    n = r.size
+    assert np.all(np.diff(r.g3[:n]) <= 1e-15) and r.g3[n - 1] < 0.1 * r.g3[0]
+    assert r.residuals[:n, 0].max() < 0.05 and r.residuals[:n, 1:].max() < 1e-3
+
+
+def test_a_superquadric_seam_is_refused():
+    """A superquadric's chart has infinite second derivatives on u = 0 (exponent < 1)."""
+    from graspplan.errors import SpecError
+
+    data = yaml.safe_load((CONFIGS / "servo_three_fingers.yaml").read_text())
+    data["object"] = {"superquadric": {"radii": [100.0, 100.0, 100.0], "exponents": [0.5, 0.5]}}
+    with pytest.raises(SpecError, match=r"servo.fingers\[0\].object: .*no finite second derivatives"):
+        run_servo(parse_job(data, "sq.yaml"), "sq.yaml")

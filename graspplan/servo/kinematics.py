@@ -102,7 +102,16 @@ def chart_forms(surface, coords, which: str = "surface") -> ContactForms:
     """:func:`contact_forms` for any chart surface, from ``surface.chart`` and ``at_coords``."""
     coords = np.asarray(coords, dtype=float)
     X, Xu, Xv, Xuu, Xuv, _ = surface.chart(coords)
-    area = np.linalg.norm(cross(Xu, Xv), axis=1)
+    with np.errstate(invalid="ignore", over="ignore"):
+        finite = np.isfinite(np.concatenate([X, Xu, Xv, Xuu, Xuv], axis=1)).all(axis=1)
+        area = np.linalg.norm(cross(Xu, Xv), axis=1)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite)[0])
+        u, v = coords[i]
+        raise SurfaceError(
+            f"contact {i} is at ({u:.6g}, {v:.6g}) on the {which}, where its (u, v) chart has no finite "
+            f"second derivatives (a seam of a superquadric chart); servoing needs a smooth chart there"
+        )
     bad = ~(area >= CHART_LIMIT * surface.size**2)
     if bad.any():
         raise _pole_error(coords, bad, which)
