@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from . import optimize
-from . import servo
+from . import batch, evaluate, export, optimize, render, servo, verify
 
 app = typer.Typer(
     name="graspplan",
@@ -27,7 +26,12 @@ def _root() -> None:
 
 
 app.command("optimize")(optimize.optimize)
+app.command("evaluate")(evaluate.evaluate)
+app.command("verify")(verify.verify)
+app.command("export")(export.export)
 app.command("servo")(servo.servo)
+app.command("render")(render.render)
+app.command("batch")(batch.batch)
 
 
 def main() -> None:
