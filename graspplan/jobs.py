@@ -57,6 +57,15 @@ def run_optimize(job: Job, file: str, base_dir: Path) -> Outcome:
     return Outcome(document, *best_grasp_fields(document))
 
 
+def run_servo_job(job: Job, file: str, base_dir: Path) -> Outcome:
+    """Contact-point servoing (``servo:`` section, ``graspplan servo``); its best quality is g3 at the
+    end of the run, and it says nothing of force closure."""
+    from .servo import run_servo  # local: the servo package is only needed by servo jobs
+
+    document = run_servo(job, file).to_dict()
+    return Outcome(document, document["final"]["g3"], None)
+
+
 #: the kind of a job with no marking section
 DEFAULT_KIND = "optimize"
 
@@ -66,22 +75,18 @@ SECTIONS: dict[str, str] = {
     "servo": "servo",
 }
 
-#: kind -> runner, one line per kind. For the fixture and servo kinds, once their packages are on
-#: main, the runners are (checked against those branches):
+#: kind -> runner, one line per kind. For the fixture kind, once its package is on main, the runner
+#: is (checked against its branch)
 #:
 #:     def run_fixture(job, file, base_dir):
 #:         from .fixture.run import run_fixture_job
 #:         document = run_fixture_job(job, file, base_dir, workers=1).document
 #:         return Outcome(document, *best_grasp_fields(document))
 #:
-#:     def run_servo_job(job, file, base_dir):
-#:         from .servo import run_servo
-#:         document = run_servo(job, file).to_dict()
-#:         return Outcome(document, document["final"]["g3"], None)
-#:
-#: registered here as ``"fixture": run_fixture,`` and ``"servo": run_servo_job,``.
+#: registered here as ``"fixture": run_fixture,``.
 RUNNERS: dict[str, Runner] = {
     "optimize": run_optimize,
+    "servo": run_servo_job,
 }
 
 

@@ -113,12 +113,15 @@ def _explode_named(name):
     return run
 
 
-def test_unknown_kind_fails_with_its_name(tmp_path):
-    (tmp_path / "servo.yaml").write_text("servo: {}\nobject: {sphere: {radius: 1.0}}\n")
-    report = run_batch([tmp_path / "servo.yaml"], tmp_path / "out", Engine(workers=1))
-    [row] = report.rows
-    assert (row.kind, row.status) == ("servo", "failed")
-    assert "no runner for servo jobs" in row.error
+def test_a_kind_without_runner_fails_with_its_name(tmp_path, monkeypatch):
+    monkeypatch.setitem(graspplan.jobs.SECTIONS, "conveyor", "conveyor")  # a section with no runner yet
+    (tmp_path / "belt.yaml").write_text("conveyor: {}\nobject: {sphere: {radius: 1.0}}\n")
+    (tmp_path / "both.yaml").write_text("conveyor: {}\nservo: {}\n")
+    report = run_batch([tmp_path / "belt.yaml", tmp_path / "both.yaml"], tmp_path / "out", Engine(workers=1))
+    belt, both = report.rows
+    assert (belt.kind, belt.status) == ("conveyor", "failed")
+    assert belt.error == f"{tmp_path / 'belt.yaml'}: conveyor: this version of graspplan has no runner for conveyor jobs"
+    assert both.status == "failed" and "at most one of the sections" in both.error
 
 
 def test_exit_code_2_when_nothing_matches_or_outdir_unusable(tmp_path):

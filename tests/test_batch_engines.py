@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import pytest
 from distributed import LocalCluster
 from typer.testing import CliRunner
@@ -72,3 +75,27 @@ def test_unreachable_scheduler_is_a_batch_error(tmp_path, jobs):
     with pytest.raises(BatchError, match="cannot reach the Dask scheduler tcp://127.0.0.1:9"):
         run_batch(jobs, tmp_path, Engine(scheduler="tcp://127.0.0.1:9", connect_timeout=0.5))
     assert not (tmp_path / "summary.json").exists()
+
+
+def test_servo_jobs_run_through_their_runner(tmp_path):
+    """A ``servo:`` job goes to ``graspplan.servo.run_servo``: the batch writes its document."""
+    import yaml
+
+    from graspplan.servo import run_servo
+    from graspplan.spec import parse_job
+
+    root = Path(__file__).resolve().parent.parent
+    data = yaml.safe_load((root / "configs" / "servo_two_fingers.yaml").read_text())
+    data["servo"].update(time_step=0.01, record_every=5)
+    data["servo"]["motion"]["duration"] = 0.5
+    job = tmp_path / "servo.yaml"
+    job.write_text(yaml.safe_dump(data, sort_keys=False))
+    [row] = run_batch([job], tmp_path / "out", Engine(workers=1)).rows
+    assert (row.kind, row.status, row.error) == ("servo", "done", "")
+    document = json.loads((tmp_path / "out" / row.result).read_text())
+    assert document.pop(BATCH_KEY)["kind"] == "servo"
+    from graspplan.result import clean
+
+    alone = clean(run_servo(parse_job(data, str(job)), str(job)).to_dict())
+    assert document == alone
+    assert row.best_quality == alone["final"]["g3"] and row.force_closure is None
