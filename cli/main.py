@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from . import optimize, render
+from . import evaluate, optimize, render, verify
 
 app = typer.Typer(
     name="graspplan",
@@ -27,6 +27,8 @@ def _root() -> None:
 
 app.command("optimize")(optimize.optimize)
 app.command("render")(render.render)
+app.command("evaluate")(evaluate.evaluate)
+app.command("verify")(verify.verify)
 
 
 def main() -> None:

@@ -236,7 +236,7 @@ def result_scene(document: dict, rank: int = 1, file: str = "<result>", base_dir
     from ..errors import SpecError
     from .traces import check_result, surface_of_result
 
-    check_result(document, file)
+    document = check_result(document, file)
     grasps = document["grasps"]
     if not 1 <= rank <= len(grasps):
         raise SpecError(file, "grasps", f"no grasp {rank}: the result holds {len(grasps)} (1-{len(grasps)})")
