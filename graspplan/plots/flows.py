@@ -56,7 +56,20 @@ def _phase_one_length(trace) -> int:
     return 0 if phase is None else phase.values.size - 1
 
 
+def _shade_phase_one(axes, traces) -> None:
+    """Shade the iterations phase one took: the rank-1 start's, or the longest when rank 1 had none."""
+    with_phase_one = [t for t in traces if t.phase_one is not None]
+    best = next((t for t in with_phase_one if t.rank == 1), None)
+    span = _phase_one_length(best) if best is not None else max((_phase_one_length(t) for t in with_phase_one), default=0)
+    if span:
+        label = "phase one (rank 1)" if best is not None else "phase one (longest)"
+        axes.axvspan(0, span, color="0.9", zorder=0, label=label)
+
+
 def _finish(axes, title, ylabel):
+    from matplotlib.ticker import MaxNLocator
+
+    axes.xaxis.set_major_locator(MaxNLocator(integer=True))
     axes.set_title(title, fontsize=10)
     axes.set_xlabel("iteration")
     axes.set_ylabel(ylabel)
@@ -95,11 +108,7 @@ def quality_figure(data: FlowTraces, width: int = 900, height: int = 420):
         _finish(axes, "phase one: into force closure", "fc_margin")
     axes = figure.add_subplot(1, panels, panels)
     _draw_series(axes, traces, lambda t: t.flow.values, _phase_one_length)
-    best = next((t for t in with_phase_one if t.rank == 1), None)
-    span = _phase_one_length(best) if best is not None else max((_phase_one_length(t) for t in with_phase_one), default=0)
-    if span:
-        label = "phase one (rank 1)" if best is not None else "phase one (longest)"
-        axes.axvspan(0, span, color="0.9", zorder=0, label=label)
+    _shade_phase_one(axes, data.traces)
     sense = f" ({data.sense})" if data.sense else ""
     _finish(axes, f"{data.quality}{sense} along the flow", data.quality)
     figure.suptitle(data.name, fontsize=11)
@@ -185,10 +194,12 @@ def merit_figure(data: FlowTraces, width: int = 900, height: int = 420):
                 reference = 2.0 * radius if name == "distance" else 3.0 * math.sqrt(3.0) * radius
                 text = "2R (antipodal)" if name == "distance" else "3√3 R (symmetric)"
                 axes.axhline(reference, color="0.3", linestyle="--", linewidth=1.0, label=f"{text} = {reference:.4g}")
+            _shade_phase_one(axes, traces)
             label = "finger distance" if name == "distance" else "triangle perimeter"
             _finish(axes, f"{label} along the flow", label)
         else:
             _draw_margin(axes, data, traces)
+            _shade_phase_one(axes, traces)
             _finish(axes, "force-closure margin along the flow", "fc_margin")
     figure.suptitle(data.name, fontsize=11)
     figure.tight_layout()
