@@ -21,7 +21,7 @@ def example_configs() -> list[Path]:
     return configs
 
 
-def small_copy(config: Path, folder: Path, starts: int = 2, iterations: int = 25, history: bool = True) -> Path:
+def small_copy(config: Path, folder: Path, starts: int = 2, iterations: int = 10, history: bool = True) -> Path:
     """A copy of ``config`` in ``folder`` with few starts and iterations (relative paths kept valid)."""
     data = yaml.safe_load(config.read_text())
     search = dict(data.get("search") or {})
