@@ -141,15 +141,15 @@ def trajectory_figure(data: FlowTraces, width: int = 1200, height: int = 480, vi
 def _legend(figure, data: FlowTraces, with_paths: bool) -> None:
     from matplotlib.lines import Line2D
 
-    handles = [
-        Line2D([], [], color=finger_colour(i), linewidth=2.0, label=f"finger {i + 1}") for i in range(data.finger_count)
-    ]
+    fingers = max([data.finger_count] + [len(g.points) for g in data.grasps])
+    handles = [Line2D([], [], color=finger_colour(i), linewidth=2.0, label=f"finger {i + 1}") for i in range(fingers)]
+    word = "rank" if with_paths else "grasp"
     if with_paths:
         handles.append(Line2D([], [], linestyle="none", marker="o", markerfacecolor="white", markeredgecolor="0.2", label="start"))
         handles.append(Line2D([], [], color="0.4", linestyle="--", alpha=0.5, label="behind the object"))
     for grasp in sorted(data.grasps, key=lambda g: g.rank)[: len(RANK_MARKERS)]:
         marker = RANK_MARKERS[(grasp.rank - 1) % len(RANK_MARKERS)]
         handles.append(
-            Line2D([], [], linestyle="none", marker=marker, markerfacecolor="0.6", markeredgecolor="black", label=f"rank {grasp.rank}")
+            Line2D([], [], linestyle="none", marker=marker, markerfacecolor="0.6", markeredgecolor="black", label=f"{word} {grasp.rank}")
         )
     figure.legend(handles=handles, loc="lower center", ncol=min(len(handles), 8), fontsize=8, frameon=False)
