@@ -1,0 +1,183 @@
+"""Epsilon qualities with exact cones, the paper's g1 and g2, and the smallest singular value.
+
+``r_U = min_{|d| = 1} h_U(d)`` is the radius of the largest ball about the origin inside
+``K_U = G(FC ∩ U)`` (torques divided by the torque scale, about the centre of mass); see
+:mod:`graspplan.quality.support` for the closed-form support functions and
+:mod:`graspplan.quality.worst_direction` for the minimisation over directions.
+
+* ``epsilon_l1``, ``epsilon_l2``, ``epsilon_linf``: r for the three budgets (maximise).
+* ``max_transfer`` (g1, Problem 1): ``r_L2^2`` (maximise). The ratio in (15) is homogeneous of
+  degree 0 in w, so the paper's position-dependent normalisation of w does not change the value.
+* ``max_normal_force`` (g2, Problem 2): ``1 / r_L1``, the worst-case least total normal force
+  needed to resist a unit wrench (minimise); ``+inf`` outside force closure.
+* ``min_singular_value``: the smallest (6th) singular value of G (maximise).
+
+Gradients (Danskin, MATH.md section 5): at the worst direction d* with maximising force x*,
+``r = d*^T G x*`` and ``dr = d*^T dG x*`` plus the rotation of the cones with their normals: for a
+contact with friction, turning nu by ``omega x nu`` turns the cone and the budget with it, so
+``dr = -omega . (c_f x x_f)`` with ``c = G^T d*``, i.e. a normal gradient ``(x_f x c_f) x nu``
+(tangential; the normal part is irrelevant as normals stay unit).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..contacts import ContactModel, ContactSet, grasp_map, grasp_map_adjoint
+from ..vectors import cross
+from .base import Evaluation, QualityFunction, Sense, register
+from .hull import bracket
+from .support import Budget, SupportFunction
+from .worst_direction import worst_direction
+
+NOT_CLOSED = "not force closure: a wrench direction the grasp cannot resist exists"
+METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (Clarabel)"
+BOUNDS_METHOD = "lower: inradius of the convex hull of support points (inner polytope, Qhull); upper: h(d*)"
+
+
+def epsilon_gradient(contacts: ContactSet, support: SupportFunction, direction, force):
+    """Danskin gradient ``(dr/dp, dr/dn)`` of ``r = d^T G x`` at the worst direction and force."""
+    grad_p, grad_n = grasp_map_adjoint(contacts, np.outer(direction, force))
+    c = direction @ support.G
+    nu = -contacts.normals
+    offsets = contacts.offsets
+    for i, model in enumerate(contacts.models):
+        if model is ContactModel.FPC:
+            continue
+        j = offsets[i]
+        rotation = cross(cross(force[j : j + 3], c[j : j + 3]), nu[i])
+        grad_n[i] -= rotation  # n = -nu
+    return grad_p, grad_n
+
+
+class Epsilon(QualityFunction):
+    """``r_U`` with exact cones; options: ``bounds`` (compute the certified bracket on every call)."""
+
+    budget: Budget = Budget.L1
+    sense = Sense.MAXIMISE
+    needs_force_closure = True
+
+    def __init__(self, bounds: bool = False, tolerance: float = 1e-6):
+        self.bounds = bounds
+        self.tolerance = tolerance
+
+    def solve(self, contacts: ContactSet, bounds: bool | None = None):
+        """``(r, support, worst, details)`` with details JSON-ready (bracket when asked for)."""
+        support = SupportFunction(contacts, self.budget)
+        worst = worst_direction(support)
+        details = {"budget": self.budget.value, "method": METHOD, "steps": worst.steps}
+        if self.bounds if bounds is None else bounds:
+            interval = bracket(support, worst, self.tolerance)
+            worst = interval.worst
+            details["bounds"] = [interval.lower, interval.upper]
+            details["bounds_method"] = BOUNDS_METHOD
+            details["bounds_points"] = interval.points
+        details["direction"] = [float(v) for v in worst.direction]
+        details["stationarity"] = worst.stationarity
+        return worst.value, support, worst, details
+
+    def radius(self, contacts: ContactSet, gradient: bool, bounds: bool | None):
+        r, support, worst, details = self.solve(contacts, bounds)
+        if r <= 0:
+            return r, None, None, details
+        if not gradient:
+            return r, None, None, details
+        grad_p, grad_n = epsilon_gradient(contacts, support, worst.direction, worst.force)
+        return r, grad_p, grad_n, details
+
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool | None = None) -> Evaluation:
+        r, grad_p, grad_n, details = self.radius(contacts, gradient, bounds)
+        if r <= 0:
+            return Evaluation(0.0, feasible=False, reason=NOT_CLOSED, details=details)
+        return Evaluation(r, grad_p, grad_n, details=details)
+
+
+@register
+class EpsilonL1(Epsilon):
+    """Ferrari-Canny epsilon, sum of normal forces <= 1, exact cones."""
+
+    name = "epsilon_l1"
+    budget = Budget.L1
+
+
+@register
+class EpsilonL2(Epsilon):
+    """Epsilon with the Euclidean unit ball of finger forces, exact cones."""
+
+    name = "epsilon_l2"
+    budget = Budget.L2
+
+
+@register
+class EpsilonLinf(Epsilon):
+    """Ferrari-Canny Q_inf: each normal force <= 1, exact cones."""
+
+    name = "epsilon_linf"
+    budget = Budget.LINF
+
+
+@register
+class MaxTransfer(Epsilon):
+    """g1 (Problem 1): ``epsilon_l2 ** 2`` (maximise); its bracket is the squared r bracket."""
+
+    name = "max_transfer"
+    budget = Budget.L2
+
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool | None = None) -> Evaluation:
+        r, grad_p, grad_n, details = self.radius(contacts, gradient, bounds)
+        details["epsilon_l2"] = r
+        if "bounds" in details:
+            details["epsilon_bounds"] = details["bounds"]
+            details["bounds"] = [details["bounds"][0] ** 2, details["bounds"][1] ** 2]
+        if r <= 0:
+            return Evaluation(0.0, feasible=False, reason=NOT_CLOSED, details=details)
+        if grad_p is None:
+            return Evaluation(r * r, details=details)
+        return Evaluation(r * r, 2.0 * r * grad_p, 2.0 * r * grad_n, details=details)
+
+
+@register
+class MaxNormalForce(Epsilon):
+    """g2 (Problem 2): ``1 / epsilon_l1``, the worst-case least total normal force (minimise)."""
+
+    name = "max_normal_force"
+    sense = Sense.MINIMISE
+    budget = Budget.L1
+
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool | None = None) -> Evaluation:
+        r, grad_p, grad_n, details = self.radius(contacts, gradient, bounds)
+        details["epsilon_l1"] = r
+        if "bounds" in details:
+            lower, upper = details["bounds"]
+            details["epsilon_bounds"] = [lower, upper]
+            details["bounds"] = [1.0 / upper if upper > 0 else None, 1.0 / lower if lower > 0 else None]
+        if r <= 0:
+            return Evaluation(float("inf"), feasible=False, reason=NOT_CLOSED, details=details)
+        if grad_p is None:
+            return Evaluation(1.0 / r, details=details)
+        scale = -1.0 / (r * r)
+        return Evaluation(1.0 / r, scale * grad_p, scale * grad_n, details=details)
+
+
+@register
+class MinSingularValue(QualityFunction):
+    """The smallest singular value of the 6 x n grasp map G (torques / L), maximise.
+
+    0 when G has fewer than 6 columns. Its gradient ``u^T dG v`` uses the singular vectors of the
+    smallest singular value (a subgradient where it is repeated).
+    """
+
+    name = "min_singular_value"
+    sense = Sense.MAXIMISE
+
+    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+        G = grasp_map(contacts)
+        if G.shape[1] < 6:
+            zero = np.zeros((contacts.count, 3))
+            return Evaluation(0.0, zero, zero.copy(), details={"reason": "fewer than 6 force variables"})
+        U, S, Vt = np.linalg.svd(G, full_matrices=False)
+        value = float(S[5])
+        if not gradient:
+            return Evaluation(value)
+        grad_p, grad_n = grasp_map_adjoint(contacts, np.outer(U[:, 5], Vt[5]))
+        return Evaluation(value, grad_p, grad_n)

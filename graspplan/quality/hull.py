@@ -1,0 +1,149 @@
+"""Convex-hull computations on wrench point sets (scipy ``ConvexHull``, i.e. Qhull).
+
+Two uses:
+
+* :func:`bracket`: a certified lower bound on the exact epsilon ``r = min_{|d|=1} h(d)``. Every
+  support point ``G x*(d)`` lies in ``K_U`` (x* is an admissible force), so their convex hull P lies
+  in K_U and the inradius of P about the origin is a lower bound on r. Facets nearest the origin
+  are refined by adding the support points in their normal directions; the normal's exact
+  support value ``h(n)`` is an upper bound on r, and a direction with a smaller value than the
+  current worst direction restarts the local search from it.
+* :func:`pyramid_epsilon`: the field's usual Ferrari-Canny L1 epsilon on m-edge pyramids inscribed
+  in the friction cones, the baseline of the tests and benchmarks (not a registered metric).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..contacts import ContactModel, ContactSet, grasp_map
+from .support import SupportFunction
+from .worst_direction import WorstDirection, refine, seed_directions
+
+
+def _hull(points: np.ndarray):
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        return ConvexHull(points)
+    except (QhullError, ValueError):
+        return None
+
+
+def inradius(points: np.ndarray):
+    """Inradius about the origin of the convex hull of ``points`` (m, 6), and the hull.
+
+    Returns ``(radius, hull)``; radius 0 when the origin is not strictly inside or the points
+    do not span R^6 (hull None).
+    """
+    hull = _hull(points)
+    if hull is None:
+        return 0.0, None
+    offsets = hull.equations[:, -1]  # facets n . x + offset <= 0 with unit n
+    return max(0.0, float(np.min(-offsets))), hull
+
+
+@dataclass(frozen=True)
+class Bracket:
+    """Certified interval ``lower <= r <= upper`` and how it was found.
+
+    Attributes
+    ----------
+    lower : float
+        Inradius of the inner polytope (a lower bound on r), minus a floating-point margin.
+    upper : float
+        ``h(d*)`` at the best unit direction found (an exact upper bound on r).
+    worst : WorstDirection
+        The (possibly improved) worst direction.
+    points : int
+        Vertices of the inner polytope used.
+    rounds : int
+    """
+
+    lower: float
+    upper: float
+    worst: WorstDirection
+    points: int
+    rounds: int
+
+
+def bracket(
+    support: SupportFunction,
+    worst: WorstDirection,
+    tolerance: float = 1e-6,
+    max_rounds: int = 30,
+    max_points: int = 1500,
+    facets_per_round: int = 24,
+) -> Bracket:
+    """Bracket r between the inradius of an inner polytope of support points and ``h(d*)``.
+
+    The margin subtracted from the inradius is ``1e-12`` times the largest point norm, covering
+    Qhull's rounding of the facet equations.
+    """
+    upper = worst.value
+    if upper <= 0:
+        return Bracket(0.0, 0.0, worst, 0, 0)
+    directions = np.vstack([seed_directions(support), worst.direction[None, :]])
+    points = support.support_points(directions)
+    lower = 0.0
+    rounds = 0
+    for rounds in range(1, max_rounds + 1):
+        lower, hull = inradius(points)
+        scale = float(np.max(np.linalg.norm(points, axis=1)))
+        lower = max(0.0, lower - 1e-12 * scale)
+        if hull is None or upper - lower <= tolerance * upper or len(points) >= max_points:
+            break
+        distances = -hull.equations[:, -1]
+        nearest = np.argsort(distances)[:facets_per_round]
+        normals = hull.equations[nearest, :-1]
+        values = support.values(normals)
+        best = int(np.argmin(values))
+        if values[best] < upper * (1.0 - 1e-12):
+            value, direction, force, steps = refine(support, normals[best])
+            if value < upper:
+                stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+                worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
+                upper = value
+                normals = np.vstack([normals, direction[None, :]])
+        points = np.vstack([points, support.support_points(normals)])
+    return Bracket(min(lower, upper), upper, worst, len(points), rounds)
+
+
+def pyramid_wrenches(contacts: ContactSet, edges: int = 8) -> np.ndarray:
+    """Wrenches of the edges of m-edge pyramids inscribed in each unit-normal-force slice.
+
+    PCWF: ``nu + mu (cos t_j e1 + sin t_j e2)``; SFCE: those edges (no torsion) plus the two pure
+    torsions ``nu +- mu_t`` about the normal; FPC: the normal force. Returns (m', 6).
+    """
+    G = grasp_map(contacts)
+    offsets = contacts.offsets
+    nu = -contacts.normals
+    angles = 2.0 * np.pi * np.arange(edges) / edges
+    wrenches = []
+    for i, model in enumerate(contacts.models):
+        block = G[:, offsets[i] : offsets[i + 1]]
+        if model is ContactModel.FPC:
+            wrenches.append(block[:, 0])
+            continue
+        basis = np.linalg.svd(nu[i][:, None], full_matrices=True)[0][:, 1:]
+        mu = contacts.mu[i]
+        for angle in angles:
+            f = nu[i] + mu * (np.cos(angle) * basis[:, 0] + np.sin(angle) * basis[:, 1])
+            x = f if model is ContactModel.PCWF else np.concatenate([f, [0.0]])
+            wrenches.append(block @ x)
+        if model is ContactModel.SFCE:
+            for sign in (1.0, -1.0):
+                wrenches.append(block @ np.concatenate([nu[i], [sign * contacts.torsion_mu[i]]]))
+    return np.array(wrenches)
+
+
+def pyramid_epsilon(contacts: ContactSet, edges: int = 8) -> float:
+    """Ferrari-Canny L1 epsilon of m-edge inscribed pyramids (the field's usual computation).
+
+    The inscribed pyramids lie inside the exact cones, so this is a lower bound on the exact
+    ``epsilon_l1`` that converges to it as ``edges`` grows. 0 when the origin is not inside the
+    hull (or Qhull cannot build it).
+    """
+    return inradius(pyramid_wrenches(contacts, edges))[0]

@@ -1,0 +1,239 @@
+"""Support functions of the wrench bodies ``K_U = G(FC ∩ U)`` in closed form (MATH.md section 4).
+
+For a direction ``d = (a, b)`` in R^6 put ``c = G^T d`` (``c_i`` the block of contact i). Then
+
+    L1    U = {sum of normal forces <= 1}:    h(d) = max_i sigma_i(c_i)
+    LINF  U = {each normal force <= 1}:       h(d) = sum_i sigma_i(c_i)
+    L2    U = {|x| <= 1}:                     h(d) = |Proj_FC(c)|
+
+with ``sigma_i(c) = max(0, c . nu~ + |B_i c|)`` the support of contact i's unit-normal-force slice
+(``nu~`` selects the normal part, ``B_i`` is ``mu T_i^T`` for PCWF and ``diag(mu T_i^T, mu_t)`` for
+SFCE, with ``T_i`` an orthonormal tangent basis (3, 2), and empty for FPC). Writing ``raw_i(d) = a_i . d + |M_i d|`` with ``a_i = G_i nu~_i`` and ``M_i = B_i G_i^T`` makes
+every quantity a function of d alone, evaluated for many directions at once.
+
+The maximiser of contact i's slice is ``x_i* = nu~_i + B_i^T u_i`` with ``u_i = M_i d / |M_i d|``,
+so ``grad raw_i = G_i x_i* = a_i + M_i^T u_i`` and ``Hess raw_i = M_i^T (I - u u^T) M_i / |M_i d|``.
+"""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+
+from ..contacts import ContactModel, ContactSet, grasp_map
+
+
+class Budget(str, enum.Enum):
+    """Force budgets U of the epsilon qualities."""
+
+    L1 = "l1"  # sum of normal forces <= 1 (Ferrari-Canny Q_1)
+    L2 = "l2"  # Euclidean unit ball of the stacked force vector
+    LINF = "linf"  # each normal force <= 1 (Ferrari-Canny Q_inf)
+
+
+class SupportFunction:
+    """``h(d) = max { d^T G x : x in FC ∩ U }`` of one contact set and budget, for batches of d.
+
+    Attributes
+    ----------
+    contacts : ContactSet
+    budget : Budget
+    G : (6, n) float
+        The grasp map (torques divided by the torque scale).
+    a : (k, 6) float
+        ``G_i nu~_i``: the wrench of a unit normal force at contact i.
+    M : (k, 3, 6) float
+        ``B_i G_i^T`` padded with zero rows.
+    """
+
+    def __init__(self, contacts: ContactSet, budget: Budget):
+        self.contacts = contacts
+        self.budget = Budget(budget)
+        self.G = grasp_map(contacts)
+        k = contacts.count
+        offsets = contacts.offsets
+        nu = -contacts.normals
+        self.normal_parts = []  # nu~_i, stacked like x_i
+        self.B = []
+        self.a = np.zeros((k, 6))
+        self.M = np.zeros((k, 3, 6))
+        for i, model in enumerate(contacts.models):
+            block = self.G[:, offsets[i] : offsets[i + 1]]
+            if model is ContactModel.FPC:
+                normal_part = np.ones(1)
+                B = np.zeros((0, 1))
+            else:
+                tangent = np.linalg.svd(nu[i][:, None], full_matrices=True)[0][:, 1:]  # (3, 2)
+                if model is ContactModel.PCWF:
+                    normal_part = nu[i].copy()
+                    B = contacts.mu[i] * tangent.T
+                else:
+                    normal_part = np.concatenate([nu[i], [0.0]])
+                    B = np.zeros((3, 4))
+                    B[:2, :3] = contacts.mu[i] * tangent.T
+                    B[2, 3] = contacts.torsion_mu[i]
+            self.normal_parts.append(normal_part)
+            self.B.append(B)
+            self.a[i] = block @ normal_part
+            rows = B @ block.T
+            self.M[i, : len(rows)] = rows
+        self.cache = {}  # solver templates keyed by purpose (see worst_direction.tangent_plane_step)
+
+    # -- per-contact slice supports ------------------------------------------------------------
+    def raw(self, D: np.ndarray):
+        """``raw_i(d) = a_i . d + |M_i d|`` for a batch of directions.
+
+        Parameters
+        ----------
+        D : (m, 6) float
+
+        Returns
+        -------
+        raw : (m, k) float
+        MD : (m, k, 3) float
+            ``M_i d``.
+        norms : (m, k) float
+            ``|M_i d|``.
+        """
+        MD = np.einsum("kjl,ml->mkj", self.M, D)
+        norms = np.sqrt(np.einsum("mkj,mkj->mk", MD, MD))
+        return D @ self.a.T + norms, MD, norms
+
+    def slice_forces(self, d: np.ndarray) -> np.ndarray:
+        """Per-contact maximisers ``x_i*`` of the unit-normal-force slices at one direction.
+
+        Returns
+        -------
+        (k, n) float
+            Row i holds ``x_i*`` in contact i's block of the stacked force vector (zeros elsewhere).
+        """
+        raw, MD, norms = self.raw(d[None, :])
+        offsets = self.contacts.offsets
+        out = np.zeros((self.contacts.count, offsets[-1]))
+        for i in range(self.contacts.count):
+            x = self.normal_parts[i].copy()
+            rows = len(self.B[i])
+            if norms[0, i] > 0:
+                x += self.B[i].T @ (MD[0, i, :rows] / norms[0, i])
+            out[i, offsets[i] : offsets[i + 1]] = x
+        return out
+
+    # -- the support function ------------------------------------------------------------------
+    def values(self, D: np.ndarray) -> np.ndarray:
+        """``h(d)`` for a batch (m, 6) of directions (not necessarily unit: h is 1-homogeneous)."""
+        D = np.atleast_2d(D)
+        if self.budget is Budget.L2:
+            return np.linalg.norm(project_batch(self.contacts, D @ self.G), axis=1)
+        sigma = np.maximum(self.raw(D)[0], 0.0)
+        return sigma.max(axis=1) if self.budget is Budget.L1 else sigma.sum(axis=1)
+
+    def support(self, d: np.ndarray):
+        """``(h(d), x*)``: the value and a maximising force vector (n,) at one direction."""
+        if self.budget is Budget.L2:
+            projected = project_batch(self.contacts, (d @ self.G)[None, :])[0]
+            value = float(np.linalg.norm(projected))
+            return value, (projected / value if value > 0 else projected)
+        raw = self.raw(d[None, :])[0][0]
+        forces = self.slice_forces(d)
+        if self.budget is Budget.L1:
+            i = int(np.argmax(raw))
+            if raw[i] <= 0:
+                return 0.0, np.zeros(self.G.shape[1])
+            return float(raw[i]), forces[i]
+        positive = raw > 0
+        return float(raw[positive].sum()), forces[positive].sum(axis=0)
+
+    def support_points(self, D: np.ndarray) -> np.ndarray:
+        """Points of K_U (wrenches G x with x in FC ∩ U) found in the directions D (m, 6).
+
+        For L1 every contact's slice maximiser is admissible, so each direction gives k points
+        (those of contacts with a positive slice support); otherwise one point per direction.
+        """
+        points = []
+        for d in np.atleast_2d(D):
+            if self.budget is Budget.L1:
+                raw = self.raw(d[None, :])[0][0]
+                forces = self.slice_forces(d)[raw > 0]
+                points.extend(forces @ self.G.T)
+            else:
+                value, x = self.support(d)
+                if value > 0:
+                    points.append(self.G @ x)
+        return np.array(points).reshape(-1, 6)
+
+
+def project_batch(contacts: ContactSet, C: np.ndarray) -> np.ndarray:
+    """Euclidean projection of each row of C (m, n) onto FC (closed forms; SFCE by bisection)."""
+    out = np.zeros_like(C, dtype=float)
+    offsets = contacts.offsets
+    nu = -contacts.normals
+    for i, model in enumerate(contacts.models):
+        j = offsets[i]
+        if model is ContactModel.FPC:
+            out[:, j] = np.maximum(C[:, j], 0.0)
+            continue
+        f = C[:, j : j + 3]
+        s = f @ nu[i]
+        tangential = f - s[:, None] * nu[i]
+        t = np.linalg.norm(tangential, axis=1)
+        e_t = np.divide(tangential, t[:, None], out=np.zeros_like(tangential), where=t[:, None] > 0)
+        mu = contacts.mu[i]
+        if model is ContactModel.PCWF:
+            inside = t <= mu * s
+            polar = mu * t <= -s
+            scale = (s + mu * t) / (1.0 + mu * mu)
+            boundary = scale[:, None] * (nu[i] + mu * e_t)
+            block = np.where(inside[:, None], f, np.where(polar[:, None], 0.0, boundary))
+            out[:, j : j + 3] = block
+        else:
+            sp, tp, taup = _project_elliptic_batch(s, t, C[:, j + 3], mu, contacts.torsion_mu[i])
+            out[:, j : j + 3] = sp[:, None] * nu[i] + tp[:, None] * e_t
+            out[:, j + 3] = taup
+    return out
+
+
+def _project_elliptic_batch(s0, a0, b0, mu, mt, iterations: int = 100):
+    """Vectorised projection of ``(s0, a0, b0)`` (a0 >= 0) onto ``{sqrt(a^2/mu^2 + b^2/mt^2) <= s}``.
+
+    KKT on the boundary with multiplier lam: ``s = s0 / (1 - lam)``, ``a = a0 / (1 + lam/mu^2)``,
+    ``b = b0 / (1 + lam/mt^2)`` and ``psi(lam) = a^2/mu^2 + b^2/mt^2 - s^2 = 0``; lam lies in (0, 1)
+    when s0 > 0 and in (1, inf) when s0 < 0, and psi changes sign once there (bisection).
+    """
+    d1, d2 = 1.0 / mu**2, 1.0 / mt**2
+    inside = np.hypot(a0 / mu, b0 / mt) <= s0
+    polar = np.hypot(a0 * mu, b0 * mt) <= -s0
+
+    def parts(lam):
+        return s0 / (1.0 - lam), a0 / (1.0 + lam * d1), b0 / (1.0 + lam * d2)
+
+    def psi(lam):
+        s, a, b = parts(lam)
+        return a * a * d1 + b * b * d2 - s * s
+
+    positive = s0 > 0
+    lo = np.where(positive, 0.0, 1.0)
+    hi = np.where(positive, 1.0, 2.0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _ in range(200):  # bracket the root for s0 < 0
+            grow = ~positive & ~inside & ~polar & (psi(hi) <= 0)
+            if not grow.any():
+                break
+            hi = np.where(grow, 2.0 * hi, hi)
+        for _ in range(iterations):
+            lam = 0.5 * (lo + hi)
+            value = psi(lam)
+            # psi decreases on (0, 1) and increases on (1, inf)
+            move_lo = np.where(positive, value > 0, value <= 0)
+            lo = np.where(move_lo, lam, lo)
+            hi = np.where(move_lo, hi, lam)
+        s, a, b = parts(0.5 * (lo + hi))
+    zero = s0 == 0
+    a_zero, b_zero = a0 / (1.0 + d1), b0 / (1.0 + d2)
+    s = np.where(zero, np.sqrt(a_zero**2 * d1 + b_zero**2 * d2), s)
+    a = np.where(zero, a_zero, a)
+    b = np.where(zero, b_zero, b)
+    s = np.where(inside, s0, np.where(polar, 0.0, s))
+    a = np.where(inside, a0, np.where(polar, 0.0, a))
+    b = np.where(inside, b0, np.where(polar, 0.0, b))
+    return s, a, b
