@@ -17,6 +17,8 @@ from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, Validation
 from pydantic.dataclasses import dataclass
 
 from .errors import SpecError
+from .mesh_spec import CsgSpec, MeshSpec
+from .servo.spec import ServoSpec
 
 _CONFIG = ConfigDict(extra="forbid")
 
@@ -70,6 +72,8 @@ class ObjectSpec:
     sphere: Optional[SphereSpec] = None
     ellipsoid: Optional[EllipsoidSpec] = None
     superquadric: Optional[SuperquadricSpec] = None
+    mesh: Optional[MeshSpec] = None
+    csg: Optional[CsgSpec] = None
 
     @model_validator(mode="after")
     def _exactly_one(self):
@@ -134,14 +138,16 @@ class Job:
     torque_scale: TorqueScale = "auto"
     search: SearchSpec = SearchSpec()
     output: OutputSpec = OutputSpec()
+    servo: Optional[ServoSpec] = None
 
 
 _JOB = TypeAdapter(Job)
 
 
 def job_to_dict(job: Job) -> dict:
-    """The job as plain data, keys in declaration order, unset optional sections dropped."""
-    return _drop_none(asdict(job))
+    """The job as plain data: name first, then keys in declaration order, unset options dropped."""
+    data = _drop_none(asdict(job))
+    return {"name": data.pop("name", None), **data}
 
 
 def _drop_none(value):

@@ -85,7 +85,12 @@ class QualityFunction:
                 return f"{self.name} needs {wanted} contacts, got {len(models)}"
         return ""
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
+        """Value and (when ``gradient``) the gradient at ``contacts``.
+
+        ``bounds=True`` asks functions found by a nonconvex search to certify a bracket
+        ``details["bounds"] = [lower, upper]`` around the value (closed forms ignore it).
+        """
         raise NotImplementedError
 
     def loss_sign(self) -> float:
@@ -105,9 +110,12 @@ def register(cls):
 
 
 def names() -> list[str]:
-    """Every registered quality function and metric name, in registration order."""
+    """Every registered name, in a fixed order: by the module's place in ``_MODULES``, then by
+    registration within the module (so the order does not depend on what was imported first)."""
     _load()
-    return list(_REGISTRY)
+    position = {f"{__package__}.{module}": i for i, module in enumerate(_MODULES)}
+    order = list(_REGISTRY)
+    return sorted(order, key=lambda name: (position.get(_REGISTRY[name].__module__, len(position)), order.index(name)))
 
 
 def get(name: str, **options) -> QualityFunction:
@@ -117,7 +125,7 @@ def get(name: str, **options) -> QualityFunction:
 
 
 # Modules whose import registers functions, in the order their names are listed.
-_MODULES = ("simplified", "classical", "epsilon")
+_MODULES = ("simplified", "classical", "epsilon", "margin", "analytic_center")
 
 
 def _load():

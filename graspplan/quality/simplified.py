@@ -21,7 +21,7 @@ class SimplifiedAnalyticCenter(QualityFunction):
     name = "simplified_analytic_center"
     sense = Sense.MINIMISE
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         L = contacts.torque_scale
         nu = -contacts.normals
         wrench = normal_wrench_sum(contacts)
@@ -50,13 +50,13 @@ class SimplifiedMaxTransfer(QualityFunction):
     def __init__(self, rank_tolerance: float = DEFAULT.rank):
         self.rank_tolerance = rank_tolerance
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         G = grasp_map(contacts)
         xi = cone_axis(contacts)
         # y = (G G^T)^+ G xi, the minimum-norm least-squares solution of G^T y = xi
         y = np.linalg.lstsq(G.T, xi, rcond=self.rank_tolerance)[0]
         projected = G.T @ y
-        value = float(xi @ projected)
+        value = float(projected @ projected)  # = xi^T P xi for the orthogonal projector P
         if not gradient:
             return Evaluation(value)
         # df = 2 y^T dG (xi - G^T y) + 2 (G^T y)^T dxi
