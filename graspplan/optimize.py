@@ -47,6 +47,10 @@ def run_job(
     SolverError
         When no start could be evaluated at all.
     """
+    if job.fixture is not None:  # docs/fixtures.md
+        from .fixture.run import run_fixture_job
+
+        return run_fixture_job(job, file, base_dir, workers, progress, tolerances, record)
     began = time.perf_counter()
     problem = build_problem(job, file, base_dir)
     settings = FlowSettings(job.search.max_iterations, job.search.tolerance, tolerances=tolerances)

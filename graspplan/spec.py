@@ -8,7 +8,7 @@ naming the file and the dotted key path (``search.starts``). The shape is CONTRA
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, replace
+from dataclasses import asdict, field, replace
 from pathlib import Path
 from typing import Annotated, Any, Literal, Optional, Union
 
@@ -17,6 +17,7 @@ from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, Validation
 from pydantic.dataclasses import dataclass
 
 from .errors import SpecError
+from .fixture.spec import FixtureSpec
 
 _CONFIG = ConfigDict(extra="forbid")
 
@@ -128,12 +129,19 @@ class Job:
     """A whole job, as understood (defaults filled in)."""
 
     object: ObjectSpec
-    contacts: ContactsSpec
+    contacts: Optional[ContactsSpec] = field(default=None, kw_only=True)  # required unless fixture
     quality: str
     name: Optional[str] = None
     torque_scale: TorqueScale = "auto"
     search: SearchSpec = SearchSpec()
     output: OutputSpec = OutputSpec()
+    fixture: Optional[FixtureSpec] = None  # docs/fixtures.md: the groups replace contacts
+
+    @model_validator(mode="after")
+    def _contacts_or_fixture(self):
+        if (self.contacts is None) == (self.fixture is None):
+            raise ValueError("give contacts (a grasp) or fixture (locators and clamps), exactly one of them")
+        return self
 
 
 _JOB = TypeAdapter(Job)

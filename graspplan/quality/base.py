@@ -122,7 +122,7 @@ def get(name: str, **options) -> QualityFunction:
 
 
 # Modules whose import registers functions, in the order their names are listed.
-_MODULES = ("simplified", "classical")
+_MODULES = ("simplified", "classical", "positioning")
 
 
 def _load():
