@@ -18,6 +18,7 @@ from pydantic.dataclasses import dataclass
 
 from .errors import SpecError
 from .fixture.spec import FixtureSpec
+from .mesh_spec import CsgSpec, MeshSpec
 
 _CONFIG = ConfigDict(extra="forbid")
 
@@ -71,6 +72,8 @@ class ObjectSpec:
     sphere: Optional[SphereSpec] = None
     ellipsoid: Optional[EllipsoidSpec] = None
     superquadric: Optional[SuperquadricSpec] = None
+    mesh: Optional[MeshSpec] = None
+    csg: Optional[CsgSpec] = None
 
     @model_validator(mode="after")
     def _exactly_one(self):
