@@ -54,6 +54,8 @@ def block_job(clamps=True, starts=2, max_iterations=60, **fixture):
             {"role": "clamp", "count": 1, "regions": [face((1, 0, 0), 2.0, (45, -15, -10), (55, 15, 10))]},
         ]
     section = {"groups": groups}
+    if not clamps:
+        section["min_margin"] = None  # six locators cannot hold the part
     section.update(fixture)
     return {
         "object": {"superquadric": {"radii": [A, B, C], "exponents": [0.1, 0.1]}},

@@ -106,3 +106,49 @@ def test_frictionless_margin_is_the_registered_fc_margin_for_frictionless_contac
     contacts, _ = _fixture()
     value = registry.get("fc_margin").evaluate(contacts, gradient=False).value
     assert value == pytest.approx(frictionless_margin(contacts), rel=1e-6, abs=1e-8)
+
+
+def test_the_form_closure_margin_gradient_matches_finite_differences():
+    from conftest import central_difference, normal_difference, tangential
+
+    from graspplan.fixture.closure import FormClosureMargin
+
+    contacts, _ = _fixture()
+    rng = np.random.default_rng(8)
+    points = contacts.points + rng.normal(size=contacts.points.shape)
+    normals = contacts.normals + 0.05 * rng.normal(size=contacts.normals.shape)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    function = FormClosureMargin()
+
+    def value(p, n):
+        return function.evaluate(ContactSet.uniform(p, n, "fpc", torque_scale=L), gradient=False).value
+
+    evaluation = function.evaluate(ContactSet.uniform(points, normals, "fpc", torque_scale=L))
+    assert evaluation.value == pytest.approx(_margin_by_linprog(ContactSet.uniform(points, normals, "fpc", torque_scale=L)), abs=1e-8)
+    scale = np.abs(evaluation.grad_points).max()
+    assert np.allclose(evaluation.grad_points, central_difference(lambda p: value(p, normals), points, 1e-5), atol=1e-5 * scale + 1e-9)
+    fd = normal_difference(lambda n: value(points, n), normals, 1e-6)
+    assert np.allclose(tangential(evaluation.grad_normals, normals), fd, atol=1e-5 * np.abs(fd).max())
+
+
+def test_the_highs_fallback_gives_the_same_margin_and_multiplier():
+    from graspplan.fixture import forces
+
+    contacts, _ = _fixture()
+    rng = np.random.default_rng(8)  # a generic layout: unique optimum and multiplier
+    normals = contacts.normals + 0.05 * rng.normal(size=contacts.normals.shape)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    contacts = ContactSet.uniform(contacts.points + rng.normal(size=contacts.points.shape), normals, "fpc", torque_scale=L)
+    margin, c, multiplier = forces.margin_solution(contacts)
+    G = grasp_map(contacts)
+    k = G.shape[1]
+    A = np.zeros((7 + k, k + 1))
+    A[:6, :k], A[6, :k], A[7:, :k], A[7:, k] = G, 1.0, -np.eye(k), 1.0
+    b = np.zeros(7 + k)
+    b[6] = 1.0
+    cost = np.zeros(k + 1)
+    cost[k] = -1.0
+    again, c_again, multiplier_again = forces._margin_by_highs(cost, A, b, k, "test")
+    assert again == pytest.approx(margin, abs=1e-9)
+    # the gradient -multiplier c^T is what matters (the optimal c may not be unique)
+    assert np.allclose(np.outer(multiplier_again, c_again), np.outer(multiplier, c), atol=1e-6)
