@@ -33,6 +33,9 @@ JOB = {
                 "difference": [
                     {"box": {"size": [100.0, 60.0, 40.0]}},
                     {"cylinder": {"radius": 8.0, "height": 50.0}, "translate": [20.0, 0.0, 0.0]},
+                    # the chamfer x + y + z = 74 on the corner (50, 30, 20): the clamp's face
+                    {"box": {"size": [60.0, 60.0, 60.0]}, "rotate": [0.0, -35.2644, 45.0],
+                     "translate": [41.97, 41.97, 41.97]},
                 ]
             },
             "round": 6.0,
@@ -46,7 +49,7 @@ JOB = {
             {"role": "locator", "count": 3, "regions": [face((0, 0, -1), 3.0, (-42, -22, -25), (42, 22, -15))]},
             {"role": "locator", "count": 2, "regions": [face((0, -1, 0), 3.0, (-42, -35, -12), (42, -25, 12))]},
             {"role": "locator", "count": 1, "regions": [face((-1, 0, 0), 3.0, (-55, -22, -12), (-45, 22, 12))]},
-            {"role": "clamp", "count": 1, "regions": [face((1, 1, 1), 30.0, (0, 0, 0), (60, 40, 30))]},
+            {"role": "clamp", "count": 1, "regions": [face((1, 1, 1), 3.0, (0, 0, -30), (60, 40, 30))]},
         ],
         "stay_out": [{"box": {"min": [8.0, -12.0, 15.0], "max": [32.0, 12.0, 25.0]}}],
         "spacing": 10.0,

@@ -121,6 +121,8 @@ BAD = [
      "fixture", "names must be distinct"),
     (lambda f: f.update(wrenches=[{"name": "a", "force": [1.0, "x", 3.0]}]), "fixture.wrenches[0].force[1]", "valid number"),
     (lambda f: f.update(groups=[g for g in f["groups"] if g["role"] == "clamp"]), "fixture", "at least one locator"),
+    (lambda f: f.update(groups=f["groups"][:3]), "fixture", "6 contacts cannot form-close a part in 3-D"),
+    (lambda f: f.update(min_margin=2.0), "fixture.min_margin", "less than or equal to 1"),
 ]
 
 
@@ -155,3 +157,16 @@ def test_initial_is_refused_for_fixture_jobs(tmp_path):
     data["search"]["initial"] = [[0.0, 0.0]] * 9
     result, _ = _run(tmp_path, data)
     assert result.exit_code == 2 and "search.initial" in result.output
+
+
+def test_locators_alone_run_without_the_holding_rule_on_two_workers(tmp_path):
+    data = block_job(clamps=False, starts=2, max_iterations=30)
+    out = tmp_path / "out.json"
+    result = runner.invoke(app, ["optimize", str(_write(tmp_path, data)), "-o", str(out), "--workers", "2"])
+    assert result.exit_code == 0, result.output
+    document = json.loads(out.read_text())
+    assert document["stats"]["starts"] == 2 and document["stats"]["not_holding"] == 0
+    for layout in document["grasps"]:
+        assert {c["role"] for c in layout["contacts"]} == {"locator"}
+        assert not layout["fixture"]["form_closure"]["form_closure"]
+        assert layout["fixture"]["loading"]["accessible"]
