@@ -19,6 +19,7 @@ from pydantic.dataclasses import dataclass
 from .errors import SpecError
 from .fixture.spec import FixtureSpec
 from .mesh_spec import CsgSpec, MeshSpec
+from .servo.spec import ServoSpec
 
 _CONFIG = ConfigDict(extra="forbid")
 
@@ -138,6 +139,7 @@ class Job:
     torque_scale: TorqueScale = "auto"
     search: SearchSpec = SearchSpec()
     output: OutputSpec = OutputSpec()
+    servo: Optional[ServoSpec] = None
     fixture: Optional[FixtureSpec] = None  # docs/fixtures.md: the groups replace contacts
 
     @model_validator(mode="after")
