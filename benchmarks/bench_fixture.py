@@ -8,13 +8,16 @@ locators and one frictionless clamp on the opposite rounded corner, with regions
 around the bore, a spacing, pin accessibility (8 rays of radius 3 mm plus the axis, 30 mm), two
 machining wrenches and a key point. Side by side in the same run: the same job on one process, on
 a pool of workers, and on the pool without the accessibility rule (the cost of the ray tests).
-Times include building the workpiece and everything reported for each layout.
+Times include building the workpiece and everything reported for each layout. ``cpu s`` is the
+processor time of the run (this process and its worker processes): on a shared machine the wall
+time also counts other programs' load, the processor time does not.
 """
 
 from __future__ import annotations
 
 import argparse
 import copy
+import resource
 import time
 
 from graspplan.optimize import run_job
@@ -65,6 +68,12 @@ JOB = {
 }
 
 
+def _cpu() -> float:
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--starts", type=int, default=32)
@@ -79,19 +88,20 @@ def main(argv=None):
         (f"{args.workers} processes", data, args.workers),
         (f"{args.workers} processes, no access rule", without_access, args.workers),
     ]
-    print(f"{'run':<34}{'faces':>7}{'starts':>8}{'seconds':>9}{'s/start':>9}{'iters':>7}{'holding':>9}{'best':>9}{'ratio':>7}")
+    print(f"{'run':<34}{'faces':>7}{'starts':>8}{'seconds':>9}{'cpu s':>8}{'s/start':>9}{'iters':>7}"
+          f"{'holding':>9}{'best':>9}{'ratio':>7}")
     first = None
     for label, spec, workers in runs:
         job = parse_job(copy.deepcopy(spec), "bench_fixture.yaml")
-        began = time.perf_counter()
+        began, cpu = time.perf_counter(), _cpu()
         run = run_job(job, "bench_fixture.yaml", workers=workers)
-        seconds = time.perf_counter() - began
+        seconds, cpu = time.perf_counter() - began, _cpu() - cpu
         first = first or seconds
         stats = run.document["stats"]
         holding = stats["starts"] - stats["failed_starts"] - stats["not_holding"]
         best = run.document["grasps"][0]["quality"]["value"]
         faces = run.problem.surface.base.face_count
-        print(f"{label:<34}{faces:>7}{stats['starts']:>8}{seconds:>9.2f}{seconds / stats['starts']:>9.3f}"
+        print(f"{label:<34}{faces:>7}{stats['starts']:>8}{seconds:>9.2f}{cpu:>8.2f}{seconds / stats['starts']:>9.3f}"
               f"{stats['iterations']:>7}{holding:>9}{best:>9.3f}{first / seconds:>7.2f}")
 
 

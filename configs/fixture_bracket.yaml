@@ -1,6 +1,7 @@
 # An L-bracket (CSG, manifold3d): a base plate 120 x 60 x 12 mm with an upright wall
 # 12 x 60 x 70 mm at its left end and a bore through the wall. 3-2-1 frictionless locators under
-# the base, on the back face and on the wall's outer face; three frictionless clamps. The clamp
+# the base, on the back face and on the wall's outer face; three clamps, two of them with friction
+# (pcwf, mu 0.3), and the whole fixture's force-closure margin (fc_margin) as the quality. The clamp
 # on the base's top face must reach it past the wall (approach rays, pin radius 4 mm), and the
 # bore's surroundings are to be machined (stay-out). See docs/fixtures.md.
 name: fixture-bracket
@@ -14,7 +15,7 @@ object:
         - {cylinder: {radius: 10.0, height: 40.0}, rotate: [0.0, 90.0, 0.0], translate: [-54.0, 0.0, 40.0]}
     round: 2.0
     max_edge: 3.0
-quality: d_optimality
+quality: fc_margin
 torque_scale: 60.0
 fixture:
   groups:
@@ -29,9 +30,13 @@ fixture:
       regions: [{normal: {direction: [-1, 0, 0], angle: 3.0}, box: {min: [-65, -25, -4], max: [-55, 25, 60]}}]
     - role: clamp                # down onto the base plate's top face (z = 6), past the wall
       count: 1
+      model: pcwf
+      mu: 0.3
       regions: [{normal: {direction: [0, 0, 1], angle: 3.0}, box: {min: [-50, -25, 0], max: [55, 25, 10]}}]
     - role: clamp                # onto the front face (y = 30)
       count: 1
+      model: pcwf
+      mu: 0.3
       regions: [{normal: {direction: [0, 1, 0], angle: 3.0}, box: {min: [-55, 25, -4], max: [55, 35, 60]}}]
     - role: clamp                # onto the base plate's right end (x = 60)
       count: 1
