@@ -101,7 +101,7 @@ def test_without_history_only_the_final_grasps_are_drawn(tmp_path):
     document = load(out)
     assert "runs" not in document
     written = write_figures(traces_from_document(document, str(out)), tmp_path / "plots")
-    assert [p.name for p in written] == ["example4-antipodal_trajectories.png"]
+    assert [p.name for p in written] == ["example4-antipodal_contacts.png"]
     assert_picture(written[0], *TRAJECTORY_SIZE)
 
 
@@ -250,3 +250,28 @@ def test_a_damaged_history_is_a_spec_error_naming_the_start(plotted):
     document["job"]["contacts"]["count"] = "two"
     with pytest.raises(SpecError, match=r"job.contacts.count"):
         traces_from_document(document, str(out))
+
+
+def test_evaluate_plot_draws_the_given_contacts(tmp_path):
+    config = next(c for c in example_configs() if c.name == "example5_symmetric.yaml")
+    contacts = tmp_path / "contacts.json"
+    third = 2 * math.pi / 3
+    contacts.write_text(
+        '{"grasps": [{"contacts": [{"coords": [0.0, 0.0]}, {"coords": [0.0, %r]}, {"coords": [0.0, %r]}]},'
+        ' {"contacts": [{"point": [100, 0, 0], "normal": [1, 0, 0]}, {"coords": [0.5, 2.0]}, {"coords": [-0.5, 4.0]}]}]}'
+        % (third, 2 * third)
+    )
+    out, plots = tmp_path / "out.json", tmp_path / "plots"
+    result = runner.invoke(app, ["evaluate", str(config), "--contacts", str(contacts), "-o", str(out), "--plot", str(plots)])
+    assert result.exit_code == 0, result.output
+    assert [p.name for p in plots.iterdir()] == ["example5-symmetric_contacts.png"]
+    assert_picture(plots / "example5-symmetric_contacts.png", *TRAJECTORY_SIZE)
+
+
+def test_evaluate_plot_with_bad_contacts_exits_2_and_draws_nothing(tmp_path):
+    config = next(c for c in example_configs() if c.name == "example5_symmetric.yaml")
+    contacts = tmp_path / "contacts.json"
+    contacts.write_text('{"grasps": [{"contacts": [{"coords": [0.0]}]}]}')
+    result = runner.invoke(app, ["evaluate", str(config), "--contacts", str(contacts), "--plot", str(tmp_path / "plots")])
+    assert result.exit_code == 2 and len(result.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["contacts.json"]

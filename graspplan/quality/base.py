@@ -125,7 +125,7 @@ def get(name: str, **options) -> QualityFunction:
 
 
 # Modules whose import registers functions, in the order their names are listed.
-_MODULES = ("simplified", "classical", "margin", "analytic_center")
+_MODULES = ("simplified", "classical", "epsilon", "margin", "analytic_center", "positioning")
 
 
 def _load():
