@@ -278,7 +278,8 @@ def check_certificate(contacts: ContactSet, grasp: dict, tolerances: Tolerances 
             if isinstance(value, (int, float)) and value < recomputed * (1 - 1e-7):
                 return f"metrics.{name} = {value!r} is below its certified lower bound {recomputed!r}"
             interval = (grasp.get("bounds") or {}).get(name)
-            if isinstance(interval, list) and len(interval) == 2 and interval[1] < recomputed * (1 - 1e-7):
+            upper = interval[1] if isinstance(interval, list) and len(interval) == 2 else None
+            if isinstance(upper, (int, float)) and upper < recomputed * (1 - 1e-7):
                 return f"bounds.{name} upper end {interval[1]!r} is below the certified lower bound {recomputed!r}"
         margin = metrics.get("fc_margin")
         if isinstance(margin, (int, float)) and not math.isclose(margin, numbers["margin"], rel_tol=1e-6, abs_tol=1e-8):

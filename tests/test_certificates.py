@@ -159,3 +159,15 @@ def test_verify_imports_no_optimiser_and_no_solver(tmp_path, result_document):
     )
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, check=True)
     assert json.loads(run.stdout) == []
+
+
+@pytest.mark.parametrize("model, k", [("pcwf", 3), ("pcwf", 4), ("pcwf", 7), ("sfce", 3), ("fpc", 8)])
+def test_epsilon_lower_bounds_are_below_the_exact_epsilon_metrics(rng, model, k):
+    from graspplan import quality
+
+    for _ in range(2):
+        contacts = contacts_with(rng, k, model, True)
+        force_closure, grasp = _grasp(contacts)
+        for name, bound in grasp["certificate"]["epsilon_lower_bounds"].items():
+            exact = quality.get(name).evaluate(contacts, gradient=False).value
+            assert 0 < bound <= exact * (1 + 1e-9), name
