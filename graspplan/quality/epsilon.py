@@ -150,7 +150,7 @@ class MaxNormalForce(Epsilon):
         if "bounds" in details:
             lower, upper = details["bounds"]
             details["epsilon_bounds"] = [lower, upper]
-            details["bounds"] = [1.0 / upper if upper > 0 else None, 1.0 / lower if lower > 0 else None]
+            details["bounds"] = [1.0 / upper if upper > 0 else float("inf"), 1.0 / lower if lower > 0 else float("inf")]
         if r <= 0:
             return Evaluation(float("inf"), feasible=False, reason=NOT_CLOSED, details=details)
         if grad_p is None:
@@ -170,7 +170,7 @@ class MinSingularValue(QualityFunction):
     name = "min_singular_value"
     sense = Sense.MAXIMISE
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         G = grasp_map(contacts)
         if G.shape[1] < 6:
             zero = np.zeros((contacts.count, 3))

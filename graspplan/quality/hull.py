@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..contacts import ContactModel, ContactSet, grasp_map
-from .support import SupportFunction
+from .support import Budget, SupportFunction
 from .worst_direction import WorstDirection, refine, seed_directions
 
 
@@ -73,54 +73,89 @@ def bracket(
     support: SupportFunction,
     worst: WorstDirection,
     tolerance: float = 1e-6,
-    max_rounds: int = 30,
-    max_points: int = 1500,
-    facets_per_round: int = 24,
+    max_rounds: int = 25,
+    max_points: int | None = None,
+    facets_per_round: int = 8,
+    pyramid_edges: int = 32,
 ) -> Bracket:
     """Bracket r between the inradius of an inner polytope of support points and ``h(d*)``.
 
-    The margin subtracted from the inradius is ``1e-12`` times the largest point norm, covering
-    Qhull's rounding of the facet equations.
+    The polytope grows incrementally (Qhull's incremental mode): each round adds the support
+    points in the normal directions of the facets nearest the origin. The margin subtracted
+    from the inradius is ``1e-12`` times the largest point norm, covering Qhull's rounding of the
+    facet equations.
     """
+    from scipy.spatial import ConvexHull, QhullError
+
     upper = worst.value
     if upper <= 0:
         return Bracket(0.0, 0.0, worst, 0, 0)
-    directions = np.vstack([seed_directions(support), worst.direction[None, :]])
-    points = support.support_points(directions)
+    if support.budget is Budget.L1 and all(m is not ContactModel.SFCE for m in support.contacts.models):
+        # the L1 body is the hull of the contacts' slice cones, whose support points lie on the
+        # base circles: Qhull's facet count grows like (m/k)^k there and the incremental hull
+        # breaks down; the 32-edge inscribed pyramids give the lower bound instead
+        wrenches = pyramid_wrenches(support.contacts, pyramid_edges)
+        scale = float(np.max(np.linalg.norm(wrenches, axis=1)))
+        lower = max(0.0, inradius(wrenches)[0] - 1e-12 * scale)
+        return Bracket(min(lower, upper), upper, worst, len(wrenches), 1)
+    seeds = seed_directions(support)
+    # L1 support points lie on the contacts' base circles, whose hull has about (m/k)^k facets
+    # for m points: start coarse there and let the refinement add points where they matter
+    initial = seeds[:24] if support.budget is Budget.L1 else seeds
+    if max_points is None:
+        max_points = 150 if support.budget is Budget.L1 else 300
+    points = support.support_points(np.vstack([worst.direction[None, :], initial]))
+    try:
+        hull = ConvexHull(points, incremental=True)
+    except (QhullError, ValueError):
+        return Bracket(0.0, upper, worst, len(points), 0)
+    scale = float(np.max(np.linalg.norm(points, axis=1)))
     lower = 0.0
     rounds = 0
-    for rounds in range(1, max_rounds + 1):
-        lower, hull = inradius(points)
-        scale = float(np.max(np.linalg.norm(points, axis=1)))
-        lower = max(0.0, lower - 1e-12 * scale)
-        if hull is None or upper - lower <= tolerance * upper or len(points) >= max_points:
-            break
+    try:
+        for rounds in range(1, max_rounds + 1):
+            distances = -hull.equations[:, -1]
+            lower = max(0.0, float(distances.min()) - 1e-12 * scale)
+            if upper - lower <= tolerance * upper or hull.npoints >= max_points:
+                break
+            nearest = np.argsort(distances)[:facets_per_round]
+            normals = hull.equations[nearest, :-1]
+            values = support.values(normals)
+            best = int(np.argmin(values))
+            if values[best] < upper * (1.0 - 1e-9):
+                value, direction, force, steps = refine(support, normals[best])
+                if value < upper:
+                    stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+                    worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
+                    upper = value
+                    normals = np.vstack([normals, direction[None, :]])
+            new = support.support_points(normals)
+            hull.add_points(new)
+            scale = max(scale, float(np.max(np.linalg.norm(new, axis=1))))
         distances = -hull.equations[:, -1]
-        nearest = np.argsort(distances)[:facets_per_round]
-        normals = hull.equations[nearest, :-1]
-        values = support.values(normals)
-        best = int(np.argmin(values))
-        if values[best] < upper * (1.0 - 1e-12):
-            value, direction, force, steps = refine(support, normals[best])
-            if value < upper:
-                stationarity = float(np.linalg.norm(support.G @ force - value * direction))
-                worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
-                upper = value
-                normals = np.vstack([normals, direction[None, :]])
-        points = np.vstack([points, support.support_points(normals)])
-    return Bracket(min(lower, upper), upper, worst, len(points), rounds)
+        lower = max(0.0, float(distances.min()) - 1e-12 * scale)
+        count = hull.npoints
+    except QhullError:
+        count = len(points)
+    finally:
+        hull.close()
+    return Bracket(min(lower, upper), upper, worst, count, rounds)
 
 
-def pyramid_wrenches(contacts: ContactSet, edges: int = 8) -> np.ndarray:
+def pyramid_wrenches(contacts: ContactSet, edges: int = 8, focus: np.ndarray | None = None, levels: int = 12) -> np.ndarray:
     """Wrenches of the edges of m-edge pyramids inscribed in each unit-normal-force slice.
 
     PCWF: ``nu + mu (cos t_j e1 + sin t_j e2)``; SFCE: those edges (no torsion) plus the two pure
     torsions ``nu +- mu_t`` about the normal; FPC: the normal force. Returns (m', 6).
+
+    ``focus`` (k, 3), optional: a tangential direction per contact (the worst direction's
+    maximising force); PCWF edges are then added at angles ``theta* +- (pi / m) 2^-j``,
+    j = 1..levels, around it (an adaptive inscribed polygon).
     """
     G = grasp_map(contacts)
     offsets = contacts.offsets
     nu = -contacts.normals
-    angles = 2.0 * np.pi * np.arange(edges) / edges
+    uniform = 2.0 * np.pi * np.arange(edges) / edges
     wrenches = []
     for i, model in enumerate(contacts.models):
         block = G[:, offsets[i] : offsets[i + 1]]
@@ -129,6 +164,11 @@ def pyramid_wrenches(contacts: ContactSet, edges: int = 8) -> np.ndarray:
             continue
         basis = np.linalg.svd(nu[i][:, None], full_matrices=True)[0][:, 1:]
         mu = contacts.mu[i]
+        angles = uniform
+        if focus is not None and model is ContactModel.PCWF and np.linalg.norm(focus[i] @ basis) > 0:
+            centre = float(np.arctan2(focus[i] @ basis[:, 1], focus[i] @ basis[:, 0]))
+            offsets_j = (np.pi / edges) * 0.5 ** np.arange(1, levels + 1)
+            angles = np.concatenate([uniform, [centre], centre + offsets_j, centre - offsets_j])
         for angle in angles:
             f = nu[i] + mu * (np.cos(angle) * basis[:, 0] + np.sin(angle) * basis[:, 1])
             x = f if model is ContactModel.PCWF else np.concatenate([f, [0.0]])

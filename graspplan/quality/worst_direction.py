@@ -78,13 +78,13 @@ def _not_closed(support: SupportFunction, d: np.ndarray) -> bool:
     return bool(np.all(support.raw(d[None, :])[0] <= 0.0))
 
 
-def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 16, tolerance: float = 1e-12):
+def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, tolerance: float = 1e-10, memory: int = 3):
     """Tangent-plane iteration from ``d0`` until h stops decreasing (relative ``tolerance``).
 
-    The iteration behaves like inverse iteration near a smooth minimiser (linear convergence,
-    slow when the two weakest directions are nearly as weak), so each step is followed by an
-    Aitken-type extrapolation along the last move, kept only when it lowers h (h is exact, so
-    the test is safe).
+    Near a smooth or symmetric minimiser the iteration converges linearly (like inverse
+    iteration), so it is accelerated by Anderson mixing of the last ``memory`` steps: the
+    combination of the step images with the smallest combined residual is tried, and kept only
+    when it lowers h below the plain step (h is exact, so the safeguard is sound).
 
     Returns
     -------
@@ -94,39 +94,44 @@ def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 16, tolera
     h = float(support.values(d[None, :])[0])
     force = support.support(d)[1]
     steps = 0
-    previous_move = None
+    images, residuals = [], []
     while steps < max_steps and h > 0:
-        trial, trial_force = tangent_plane_step(support, d)
+        image, image_force = tangent_plane_step(support, d)
         steps += 1
-        trial_value = float(support.values(trial[None, :])[0])
-        if not trial_value < h:
+        image_value = float(support.values(image[None, :])[0])
+        if not image_value < h:
             # d is stationary to the solver's precision: keep d, take the subgradient found there
-            force = trial_force
+            force = image_force
             break
         start_value = h
-        move = trial - d
-        d, h, force = trial, trial_value, trial_force
-        if previous_move is not None:
-            ratio = float(np.linalg.norm(move) / max(np.linalg.norm(previous_move), 1e-300))
-            if 0.0 < ratio < 0.95:
-                jump = d + (ratio / (1.0 - ratio)) * move
-                jump /= np.linalg.norm(jump)
-                jump_value = float(support.values(jump[None, :])[0])
-                if jump_value < h:
-                    d, h = jump, jump_value
+        images.append(image)
+        residuals.append(image - d)
+        images, residuals = images[-memory:], residuals[-memory:]
+        d, h, force = image, image_value, image_force
+        if len(images) > 1:
+            R = np.array(residuals)
+            # min |sum a_i r_i| with sum a_i = 1
+            gram = R @ R.T + 1e-14 * np.eye(len(R)) * float(np.trace(R @ R.T))
+            weights = np.linalg.solve(gram, np.ones(len(R)))
+            weights /= weights.sum()
+            mixed = weights @ np.array(images)
+            norm = np.linalg.norm(mixed)
+            if norm > 0:
+                mixed /= norm
+                mixed_value = float(support.values(mixed[None, :])[0])
+                if mixed_value < h:
+                    d, h = mixed, mixed_value
                     force = None  # the dual force of the next step will belong to d
-                    move = None  # restart the rate estimate after a jump
-        previous_move = move
         if start_value - h <= tolerance * h:
             break
     if h <= 0 or _not_closed(support, d):
         return 0.0, d, np.zeros(support.G.shape[1]), steps
     if force is None:
-        trial, force = tangent_plane_step(support, d)
+        image, force = tangent_plane_step(support, d)
         steps += 1
-        trial_value = float(support.values(trial[None, :])[0])
-        if trial_value < h:
-            d, h = trial, trial_value
+        image_value = float(support.values(image[None, :])[0])
+        if image_value < h:
+            d, h = image, image_value
     return h, d, force, steps
 
 

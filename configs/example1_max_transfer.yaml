@@ -1,0 +1,23 @@
+# Paper Example 1 (Sec. V-A): three point contacts with friction on the ellipsoid a = b = 1, c = 3,
+# max-transfer g1 (Problem 1) = epsilon_l2 squared (exact cones, Euclidean force budget), from the
+# paper's start (0, 0), (0, pi/4), (pi/8, -pi/4), A = I (torque_scale 1.0).
+# The paper does not state mu; graspplan uses mu = 0.5 (the paper's start is force closure with it).
+# One start keeps the run to the paper's own experiment.
+name: example1-max-transfer
+object:
+  ellipsoid: {radii: [1.0, 1.0, 3.0]}
+contacts:
+  count: 3
+  model: pcwf
+  mu: 0.5
+quality: max_transfer
+torque_scale: 1.0
+search:
+  starts: 1
+  seed: 0
+  initial: [[0.0, 0.0], [0.0, 0.7853981633974483], [0.39269908169744826, -0.7853981633974483]]
+  max_iterations: 500
+  tolerance: 1.0e-9
+output:
+  keep: 1
+  history: true
