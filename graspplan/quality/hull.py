@@ -73,20 +73,19 @@ def bracket(
     support: SupportFunction,
     worst: WorstDirection,
     tolerance: float = 1e-6,
-    max_rounds: int = 25,
+    max_rounds: int = 12,
     max_points: int | None = None,
     facets_per_round: int = 8,
     pyramid_edges: int = 32,
 ) -> Bracket:
     """Bracket r between the inradius of an inner polytope of support points and ``h(d*)``.
 
-    The polytope grows incrementally (Qhull's incremental mode): each round adds the support
-    points in the normal directions of the facets nearest the origin. The margin subtracted
+    Each round adds the support points in the normal directions of the facets nearest the
+    origin and rebuilds the hull (Qhull's incremental mode breaks down on these nearly
+    degenerate point sets). The margin subtracted
     from the inradius is ``1e-12`` times the largest point norm, covering Qhull's rounding of the
     facet equations.
     """
-    from scipy.spatial import ConvexHull, QhullError
-
     upper = worst.value
     if upper <= 0:
         return Bracket(0.0, 0.0, worst, 0, 0)
@@ -101,44 +100,34 @@ def bracket(
     seeds = seed_directions(support)
     # L1 support points lie on the contacts' base circles, whose hull has about (m/k)^k facets
     # for m points: start coarse there and let the refinement add points where they matter
-    initial = seeds[:24] if support.budget is Budget.L1 else seeds
+    initial = seeds[:24] if support.budget is Budget.L1 else seeds[:100]
     if max_points is None:
-        max_points = 150 if support.budget is Budget.L1 else 300
+        max_points = 160 if support.budget is Budget.L2 else 250
     points = support.support_points(np.vstack([worst.direction[None, :], initial]))
-    try:
-        hull = ConvexHull(points, incremental=True)
-    except (QhullError, ValueError):
-        return Bracket(0.0, upper, worst, len(points), 0)
-    scale = float(np.max(np.linalg.norm(points, axis=1)))
     lower = 0.0
     rounds = 0
-    try:
-        for rounds in range(1, max_rounds + 1):
-            distances = -hull.equations[:, -1]
-            lower = max(0.0, float(distances.min()) - 1e-12 * scale)
-            if upper - lower <= tolerance * upper or hull.npoints >= max_points:
-                break
-            nearest = np.argsort(distances)[:facets_per_round]
-            normals = hull.equations[nearest, :-1]
-            values = support.values(normals)
-            best = int(np.argmin(values))
-            if values[best] < upper * (1.0 - 1e-9):
-                value, direction, force, steps = refine(support, normals[best])
-                if value < upper:
-                    stationarity = float(np.linalg.norm(support.G @ force - value * direction))
-                    worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
-                    upper = value
-                    normals = np.vstack([normals, direction[None, :]])
-            new = support.support_points(normals)
-            hull.add_points(new)
-            scale = max(scale, float(np.max(np.linalg.norm(new, axis=1))))
+    for rounds in range(1, max_rounds + 1):
+        radius, hull = inradius(points)
+        if hull is None:  # Qhull failed on these points: keep the last certified bound
+            break
+        scale = float(np.max(np.linalg.norm(points, axis=1)))
+        lower = max(lower, radius - 1e-12 * scale)
+        if upper - lower <= tolerance * upper or len(points) >= max_points:
+            break
         distances = -hull.equations[:, -1]
-        lower = max(0.0, float(distances.min()) - 1e-12 * scale)
-        count = hull.npoints
-    except QhullError:
-        count = len(points)
-    finally:
-        hull.close()
+        nearest = np.argsort(distances)[:facets_per_round]
+        normals = hull.equations[nearest, :-1]
+        values = support.values(normals)
+        best = int(np.argmin(values))
+        if values[best] < upper * (1.0 - 1e-9):
+            value, direction, force, steps = refine(support, normals[best])
+            if value < upper:
+                stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+                worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
+                upper = value
+                normals = np.vstack([normals, direction[None, :]])
+        points = np.vstack([points, support.support_points(normals)])
+    count = len(points)
     return Bracket(min(lower, upper), upper, worst, count, rounds)
 
 
