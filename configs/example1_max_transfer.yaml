@@ -1,7 +1,10 @@
 # Paper Example 1 (Sec. V-A): three point contacts with friction on the ellipsoid a = b = 1, c = 3,
 # max-transfer g1 (Problem 1) = epsilon_l2 squared (exact cones, Euclidean force budget), from the
 # paper's start (0, 0), (0, pi/4), (pi/8, -pi/4), A = I (torque_scale 1.0).
-# The paper does not state mu; graspplan uses mu = 0.5 (the paper's start is force closure with it).
+# The paper does not state mu. Its start has all three normals on the x > 0 side, and is force closure
+# only for mu >~ 1.49 (fc_margin -0.90 at mu = 0.5, -0.22 at 1.0, +0.0015 at 1.5): graspplan uses mu = 1.5,
+# the smallest round value for which the paper's start is force closure, so the flow starts where the
+# paper's does (no phase one).
 # One start keeps the run to the paper's own experiment.
 name: example1-max-transfer
 object:
@@ -9,7 +12,7 @@ object:
 contacts:
   count: 3
   model: pcwf
-  mu: 0.5
+  mu: 1.5
 quality: max_transfer
 torque_scale: 1.0
 search:

@@ -12,6 +12,8 @@ from graspplan.spec import load_job
 
 #: golden file name -> config (relative to the repository root)
 GOLDEN_CONFIGS = {
+    "example1_max_transfer": "configs/example1_max_transfer.yaml",
+    "example2_max_normal_force": "configs/example2_max_normal_force.yaml",
     "example4_antipodal": "configs/example4_antipodal.yaml",
     "example5_symmetric": "configs/example5_symmetric.yaml",
 }

@@ -169,3 +169,23 @@ def test_rigid_motion_permutation_and_scaling_leave_metrics_unchanged(angles, or
     # scaling the object by s with the torque scale scaled by s: every wrench is unchanged
     scaled = ContactSet.uniform(contacts.points * scale, contacts.normals, "pcwf", mu=0.6, torque_scale=1.5 * scale)
     assert np.allclose(_values(scaled), reference, rtol=1e-6, atol=1e-10)
+
+
+def test_examples_1_and_2_goldens_improve_from_the_papers_start():
+    """The paper's start (mu = 1.5) is barely force closure; both flows end near the symmetric
+    grasp of three fingers about 120 degrees apart on the equator."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "tests" / "golden"
+    for name, better in (("example1_max_transfer", np.greater), ("example2_max_normal_force", np.less)):
+        document = json.loads((root / f"{name}.json").read_text())
+        history = document["runs"][0]["flow"]["value"]
+        assert better(history[-1], history[0])
+        coords = np.array([c["coords"] for c in document["grasps"][0]["contacts"]])
+        longitudes = np.sort(np.mod(coords[:, 1], 2 * np.pi))
+        gaps = np.diff(np.append(longitudes, longitudes[0] + 2 * np.pi))
+        assert np.all(np.abs(gaps - 2 * np.pi / 3) < 0.15)
+        assert np.all(np.abs(coords[:, 0]) < 0.15)
+        lower, upper = document["grasps"][0]["bounds"]["epsilon_l1"]
+        assert 0 < lower <= document["grasps"][0]["metrics"]["epsilon_l1"] <= upper

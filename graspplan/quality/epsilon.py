@@ -30,6 +30,7 @@ from .hull import bracket
 from .support import Budget, SupportFunction
 from .worst_direction import worst_direction
 
+WARM_RADIUS = 0.05  # warm start from the last d* when no contact moved more than 5 % of the size
 NOT_CLOSED = "not force closure: a wrench direction the grasp cannot resist exists"
 METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (Clarabel)"
 BOUNDS_METHOD = "lower: inradius of the convex hull of support points (inner polytope, Qhull); upper: h(d*)"
@@ -57,14 +58,31 @@ class Epsilon(QualityFunction):
     sense = Sense.MAXIMISE
     needs_force_closure = True
 
-    def __init__(self, bounds: bool = False, tolerance: float = 1e-6):
+    def __init__(self, bounds: bool = False, tolerance: float = 1e-6, warm_start: bool = True):
         self.bounds = bounds
         self.tolerance = tolerance
+        self.warm_start = warm_start
+        self._previous = None  # (points, d*) of the last call, the warm start of the next
+
+    def _starts(self, contacts: ContactSet):
+        """The previous worst direction, when the contacts moved little since (a flow's next
+        iterate or line-search trial), else None: a new start does not inherit it."""
+        if not self.warm_start or self._previous is None:
+            return None
+        points, direction = self._previous
+        if points.shape != contacts.points.shape:
+            return None
+        size = max(float(np.abs(contacts.points).max()), 1e-300)
+        if float(np.abs(points - contacts.points).max()) > WARM_RADIUS * size:
+            return None
+        return direction[None, :]
 
     def solve(self, contacts: ContactSet, bounds: bool | None = None):
         """``(r, support, worst, details)`` with details JSON-ready (bracket when asked for)."""
         support = SupportFunction(contacts, self.budget)
-        worst = worst_direction(support)
+        worst = worst_direction(support, starts=self._starts(contacts))
+        if worst.value > 0:
+            self._previous = (np.array(contacts.points), worst.direction)
         details = {"budget": self.budget.value, "method": METHOD, "steps": worst.steps}
         if self.bounds if bounds is None else bounds:
             interval = bracket(support, worst, self.tolerance)

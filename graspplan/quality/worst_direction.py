@@ -135,8 +135,12 @@ def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, tolera
     return h, d, force, steps
 
 
-def worst_direction(support: SupportFunction, starts=None, refinements: int = 3) -> WorstDirection:
+def worst_direction(support: SupportFunction, starts=None, refinements: int = 4, trial_steps: int = 3) -> WorstDirection:
     """Minimise h over the unit sphere: screening of seed directions, then local refinement.
+
+    The best screened seed is refined fully; the next ``refinements - 1`` mutually distant seeds
+    (angle above 0.3 rad) get ``trial_steps`` steps first and are refined fully only if they
+    then beat the best value found (a race that keeps the cost near one refinement).
 
     Parameters
     ----------
@@ -144,7 +148,7 @@ def worst_direction(support: SupportFunction, starts=None, refinements: int = 3)
     starts : (m, 6) float, optional
         Warm-start directions (a previous d*), screened with the others.
     refinements : int
-        How many mutually distant seeds (angle above 0.3 rad) are refined.
+    trial_steps : int
     """
     seeds = seed_directions(support, starts)
     values = support.values(seeds)
@@ -158,15 +162,18 @@ def worst_direction(support: SupportFunction, starts=None, refinements: int = 3)
             chosen.append(index)
         if len(chosen) >= refinements:
             break
-    best = None
-    total = 0
-    for index in chosen:
-        result = refine(support, seeds[index])
-        total += result[3]
-        if best is None or result[0] < best[0]:
-            best = result
+    best = refine(support, seeds[chosen[0]])
+    total = best[3]
+    for index in chosen[1:]:
         if best[0] <= 0:
             break
+        trial = refine(support, seeds[index], max_steps=trial_steps)
+        total += trial[3]
+        if trial[0] < best[0]:
+            trial = refine(support, trial[1])
+            total += trial[3]
+            if trial[0] < best[0]:
+                best = trial
     value, direction, force, _ = best
     stationarity = float(np.linalg.norm(support.G @ force - value * direction))
     return WorstDirection(value, direction, force, total, stationarity)
