@@ -228,7 +228,8 @@ def _project_elliptic_batch(s0, a0, b0, mu, mt, iterations: int = 100):
             lo = np.where(move_lo, lam, lo)
             hi = np.where(move_lo, hi, lam)
         s, a, b = parts(0.5 * (lo + hi))
-    zero = s0 == 0
+    # s0 == 0, or s0 so small against the tangential part that 1 - lam rounds to 0: the limit
+    zero = (s0 == 0) | ~(np.isfinite(s) & np.isfinite(a) & np.isfinite(b))
     a_zero, b_zero = a0 / (1.0 + d1), b0 / (1.0 + d2)
     s = np.where(zero, np.sqrt(a_zero**2 * d1 + b_zero**2 * d2), s)
     a = np.where(zero, a_zero, a)
