@@ -19,6 +19,7 @@ def evaluate(
     contacts: Path = typer.Option(..., "--contacts", help="Contacts file (JSON), or a result file."),
     output: Optional[Path] = typer.Option(None, "-o", "--output", help="Result file (JSON); stdout when omitted."),
     metrics: Optional[str] = typer.Option(None, "--metrics", help="Comma-separated metric names (default: all that apply)."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for a PNG of the contacts on the object (3 views)."),
 ) -> None:
     """Compute the metrics and the force-closure certificate of given contacts (no optimisation)."""
     with guarded():
@@ -26,3 +27,8 @@ def evaluate(
         spec = load_job(job)
         document = evaluate_job(spec, contacts, str(job), job.parent, names)
         emit(to_json(document), output)
+        if plot is not None:
+            from graspplan.plots import traces_from_document, write_figures
+
+            for path in write_figures(traces_from_document(document, str(job), job.parent), plot):
+                typer.echo(f"wrote {path}", err=True)

@@ -16,6 +16,7 @@ GOLDEN_CONFIGS = {
     "example2_max_normal_force": "configs/example2_max_normal_force.yaml",
     "example4_antipodal": "configs/example4_antipodal.yaml",
     "example5_symmetric": "configs/example5_symmetric.yaml",
+    "example3_min_analytic_center": "configs/example3_min_analytic_center.yaml",
 }
 
 #: keys whose values change from run to run (wall-clock time)

@@ -20,15 +20,17 @@ def file_stem(name: str) -> str:
 def write_figures(data: FlowTraces, directory) -> list[Path]:
     """Write ``<name>_quality.png``, ``<name>_merit.png`` and ``<name>_trajectories.png``.
 
-    The line charts need flow histories; without them (a result written without
-    ``output.history``) only the trajectory figure is written, showing the final grasps.
-    The folder is created if needed. Returns the files written, in that order.
+    The line charts and the paths need flow histories; without them (``evaluate``, or a result
+    written without ``output.history``) only ``<name>_contacts.png`` is written: the trajectory
+    figure's views of the grasps, without paths. The folder is created if needed. Returns the
+    files written, in that order.
     """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     stem = file_stem(data.name)
     written = []
-    for suffix, make in (("quality", quality_figure), ("merit", merit_figure), ("trajectories", trajectory_figure)):
+    views = "trajectories" if any(t.flow is not None for t in data.traces) else "contacts"
+    for suffix, make in (("quality", quality_figure), ("merit", merit_figure), (views, trajectory_figure)):
         figure = make(data)
         if figure is None:
             continue
