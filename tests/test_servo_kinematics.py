@@ -37,6 +37,7 @@ def test_forms_agree_with_finite_differences(surface):
     assert np.allclose(np.einsum("kai,kaj->kij", E, E), np.eye(3), atol=1e-12)
     assert np.allclose(np.linalg.det(E), 1.0)
     assert np.all(np.sum(forms.normals * forms.points, axis=1) > 0)
+    assert np.allclose(forms.metric_inverse @ forms.metric, np.eye(2), atol=1e-12)
     for j in range(2):
         step = np.zeros(2)
         step[j] = h
@@ -56,7 +57,7 @@ def test_forms_agree_with_finite_differences(surface):
 def test_sphere_closed_form_matches_the_chart():
     sphere = Sphere(122.0)
     fast, slow = sphere_forms(122.0, COORDS), chart_forms(sphere, COORDS)
-    for name in ("points", "frames", "jacobian", "metric", "curvature", "torsion"):
+    for name in ("points", "frames", "jacobian", "metric", "metric_inverse", "curvature", "torsion"):
         assert np.allclose(getattr(fast, name), getattr(slow, name), atol=1e-12 * 122.0), name
     u = COORDS[:, 0]
     assert np.allclose(fast.metric[:, 1, 1], -122.0 * np.cos(u))

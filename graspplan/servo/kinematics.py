@@ -58,6 +58,8 @@ class ContactForms:
         ``[X_u X_v]``.
     metric : (k, 2, 2) float
         Metric form M.
+    metric_inverse : (k, 2, 2) float
+        ``M^-1``.
     curvature : (k, 2, 2) float
         Curvature form K (1 / length).
     torsion : (k, 2) float
@@ -68,6 +70,7 @@ class ContactForms:
     frames: np.ndarray
     jacobian: np.ndarray
     metric: np.ndarray
+    metric_inverse: np.ndarray
     curvature: np.ndarray
     torsion: np.ndarray
 
@@ -127,8 +130,9 @@ def chart_forms(surface, coords, which: str = "surface") -> ContactForms:
     curvature = np.einsum("kai,kab,kbj->kij", tangent, sample.shape, tangent)
     # y . d x / d alpha_j = y . (X_u)_j / |X_u| (the part of (X_u)_j along x drops out)
     twist = np.stack([np.sum(y * Xuu, axis=1), np.sum(y * Xuv, axis=1)], axis=1) / length[:, None]
-    torsion = np.einsum("ki,kij->kj", twist, inverse2(metric))
-    return ContactForms(X, frames, jacobian, metric, curvature, torsion)
+    metric_inverse = inverse2(metric)
+    torsion = np.einsum("ki,kij->kj", twist, metric_inverse)
+    return ContactForms(X, frames, jacobian, metric, metric_inverse, curvature, torsion)
 
 
 def sphere_forms(radius: float, coords, which: str = "surface", check: bool = True) -> ContactForms:
@@ -162,6 +166,9 @@ def sphere_forms(radius: float, coords, which: str = "surface", check: bool = Tr
     metric = np.zeros((k, 2, 2))
     metric[:, 0, 0] = R
     metric[:, 1, 1] = -R * cu
+    metric_inverse = np.zeros((k, 2, 2))
+    metric_inverse[:, 0, 0] = 1.0 / R
+    metric_inverse[:, 1, 1] = 1.0 / metric[:, 1, 1]
     torsion = np.zeros((k, 2))
     torsion[:, 1] = -su / (R * cu)
     if scalar:
@@ -169,7 +176,7 @@ def sphere_forms(radius: float, coords, which: str = "surface", check: bool = Tr
     else:
         curvature = np.zeros((k, 2, 2))
         curvature[:, 0, 0] = curvature[:, 1, 1] = 1.0 / R
-    return ContactForms(points, frames, jacobian, metric, curvature, torsion)
+    return ContactForms(points, frames, jacobian, metric, metric_inverse, curvature, torsion)
 
 
 def sphere_pair_forms(object_radius: float, finger_radius: float, object_coords, finger_coords):
@@ -184,7 +191,7 @@ def sphere_pair_forms(object_radius: float, finger_radius: float, object_coords,
         for which, part, flags in (("object", object_coords, bad[:k]), ("fingertip", finger_coords, bad[k:])):
             if flags.any():
                 raise _pole_error(np.asarray(part, dtype=float), flags, which)
-    fields = ("points", "frames", "jacobian", "metric", "curvature", "torsion")
+    fields = ("points", "frames", "jacobian", "metric", "metric_inverse", "curvature", "torsion")
     first = ContactForms(*(getattr(both, name)[:k] for name in fields))
     second = ContactForms(*(getattr(both, name)[k:] for name in fields))
     return first, second
@@ -303,8 +310,8 @@ def contact_rates(obj: ContactForms, finger: ContactForms, angle, relative_twist
     inverse = inverse2(finger.curvature + tilde_o)
     finger_velocity = _matvec(inverse, rolling - _matvec(tilde_o, v))  # M_f alpha_f_dot
     object_velocity = _matvec(rotation @ inverse, rolling + _matvec(finger.curvature, v))  # M_o alpha_o_dot
-    object_rates = _matvec(inverse2(obj.metric), object_velocity)
-    finger_rates = _matvec(inverse2(finger.metric), finger_velocity)
+    object_rates = _matvec(obj.metric_inverse, object_velocity)
+    finger_rates = _matvec(finger.metric_inverse, finger_velocity)
     twisting = (finger.torsion * finger_velocity).sum(axis=1) + (obj.torsion * object_velocity).sum(axis=1)
     angle_rate = omega[:, 2] + twisting
     return object_rates, finger_rates, angle_rate
