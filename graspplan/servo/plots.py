@@ -111,10 +111,12 @@ def plot_servo(result, directory) -> list[Path]:
 
     figure = _figure()
     axes = figure.add_subplot()
-    floor = np.finfo(float).tiny
+    floor = 1e-18  # exact zeros (round-off free directions) are drawn at the floor
     for index, label in enumerate(("distance (length)", "|n_o + n_f|", "frame")):
         axes.semilogy(t, np.maximum(r.residuals[:n, index].max(axis=1), floor), label=label)
-    axes.set(xlabel="t (s)", ylabel="largest over the fingers", title="Contact residuals (integration error)")
+    axes.set_ylim(bottom=floor / 10)
+    title = "Contact residuals (integration error; zeros drawn at 1e-18)"
+    axes.set(xlabel="t (s)", ylabel="largest over the fingers", title=title)
     axes.legend(loc="best")
     axes.grid(True, alpha=0.3)
     save(figure, "residuals.png")
