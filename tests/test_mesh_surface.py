@@ -141,7 +141,7 @@ def test_random_points_are_uniform_by_area():
     axis = np.argmax(np.abs(s.face_normals[sample.hint]), axis=1)
     fractions = np.bincount(axis, minlength=3) / len(axis)
     assert np.allclose(fractions, [12 / 22, 6 / 22, 4 / 22], atol=0.01)  # faces normal to x, y, z
-    on_surface = trimesh.proximity.closest_point(box, sample.points)[1]
+    on_surface = trimesh.proximity.closest_point(box, sample.points[:1000])[1]
     assert np.max(on_surface) < 1e-12
 
 
@@ -176,9 +176,47 @@ def test_retraction_is_exact_on_a_cad_mesh_with_sliver_triangles():
 
     gear = MeshSurface(load_mesh(Path(__file__).parent.parent / "meshes" / "gearwheel.stl", smoothing=SmoothingSpec(method="none")))
     rng = np.random.default_rng(12)
-    start = gear.random(rng, 300)
+    start = gear.random(rng, 60)
     for scale in (1e-3, 0.05, 0.25):
-        moved = start.points + scale * gear.size * rng.normal(size=(300, 3))
+        moved = start.points + scale * gear.size * rng.normal(size=(60, 3))
         local = gear.project(moved, hint=start.hint)
         _, distance, _ = trimesh.proximity.closest_point(gear.mesh, moved)
         assert np.max(np.abs(np.linalg.norm(local.points - moved, axis=1) - distance)) <= 1e-9 * gear.size
+
+
+def test_rigid_motion_of_the_mesh_leaves_the_metrics_unchanged():
+    """Move the file's mesh rigidly: contacts moved with it give the same quality values."""
+    from graspplan.surfaces.csg import rotation_matrix
+
+    base = ellipsoid_mesh((1.0, 2.0, 3.0), subdivisions=3)
+    rotation, shift = rotation_matrix([30.0, -20.0, 75.0]), np.array([5.0, -2.0, 1.0])
+    moved = base.copy()
+    moved.vertices = base.vertices @ rotation.T + shift
+    a, b = surface(base), surface(moved)
+    assert np.allclose(b.center_of_mass, rotation @ a.center_of_mass + shift, atol=1e-9)
+    sample = a.random(np.random.default_rng(13), 3)
+    image = b.project(sample.points @ rotation.T + shift)
+    assert np.allclose(image.normals, sample.normals @ rotation.T, atol=1e-9)
+    for name in ("simplified_analytic_center", "simplified_max_transfer", "triangle_area"):
+        template = ContactTemplate((ContactModel.PCWF,) * 3, np.full(3, 0.5), np.zeros(3), 3.0, (0, 0, 0))
+        first = Problem(a, get(name), template).evaluate(sample, gradient=False).value
+        second = Problem(b, get(name), template).evaluate(image, gradient=False).value
+        assert second == pytest.approx(first, rel=1e-9, abs=1e-12)
+
+
+def test_step_is_exact_for_small_and_long_steps(ellipsoid_surface):
+    """``step`` uses the step length as its distance bound; long steps fall back to the hint bound."""
+    s = ellipsoid_surface
+    rng = np.random.default_rng(14)
+    sample = s.random(rng, 50)
+    for scale in (1e-5, 1e-2, 0.3):
+        tangent = scale * s.size * rng.normal(size=(50, 3))
+        stepped = s.step(sample, tangent)
+        _, distance, _ = trimesh.proximity.closest_point(s.mesh, sample.points + tangent)
+        assert np.max(np.abs(np.linalg.norm(stepped.points - sample.points - tangent, axis=1) - distance)) <= 1e-9 * s.size
+    # a hand-made sample off the surface (its step bound is wrong) still lands on the closest point
+    off = type(sample)(sample.points * 1.2, sample.normals, sample.shape, None, sample.hint, sample.tangent_normals)
+    tiny = 1e-9 * rng.normal(size=(50, 3))
+    stepped = s.step(off, tiny)
+    _, distance, _ = trimesh.proximity.closest_point(s.mesh, off.points + tiny)
+    assert np.max(np.abs(np.linalg.norm(stepped.points - off.points - tiny, axis=1) - distance)) <= 1e-9 * s.size

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import SpecError
 from ..problem import ContactTemplate, build_surface
-from ..result import SCHEMA
+from ..result import SCHEMA, clean
 from ..spec import parse_job
 from ..surfaces import Surface
 
@@ -142,9 +142,13 @@ def traces_from_run(run) -> FlowTraces:
 
 
 def check_result(document, file: str = "<result>") -> dict:
-    """A ``graspplan.result/1`` document with at least one grasp, or a SpecError naming the key."""
+    """A ``graspplan.result/1`` document with at least one grasp, or a SpecError naming the key.
+
+    Returns the document as plain JSON data (numpy arrays of a document still in memory become lists).
+    """
     if not isinstance(document, dict):
         raise SpecError(file, "", "not a graspplan result (a JSON object is needed)")
+    document = clean(document)
     if document.get("schema") != SCHEMA:
         raise SpecError(file, "schema", f"not a graspplan result (schema {document.get('schema')!r}, expected {SCHEMA!r})")
     for key in ("job", "grasps"):
@@ -184,7 +188,7 @@ def _array(value, shape_tail) -> np.ndarray | None:
 
 def traces_from_document(document: dict, file: str = "<result>", base_dir: Path | None = None) -> FlowTraces:
     """From a result document; the flows are there when it was written with ``output.history``."""
-    check_result(document, file)
+    document = check_result(document, file)
     job, surface, template = surface_of_result(document, file, base_dir)
     grasps, ranks = [], {}
     for index, record in enumerate(document["grasps"]):

@@ -25,8 +25,9 @@ Stationarity of psi is ``G x(lambda) = lambda / |lambda|``: the worst wrench ``w
 is where ``d phi / d w = lambda`` is parallel to w, the fixed point of the projected ascent
 ``w <- lambda(w) / |lambda(w)|``. Each psi step is that ascent with the inner problem solved by one
 dual Newton step in R^6 (the convex part ``|lambda|`` linearised), switching to the full Newton step
-once the Hessian of psi is negative definite (quadratic convergence). Several seeds (the 12
-directions ``+-e_j`` and the 12 ``+-`` left singular vectors of G) are run; the best local
+once the Hessian of psi is negative definite (quadratic convergence). 25 seeds are run (24 fixed
+generic directions in the basis of G's left singular vectors, and the wrench the margin SOCP says
+the grasp resists worst): a short ascent from each, then the 6 best to convergence; the best local
 maximum is polished by the primal Newton solve at ``w*`` and reported.
 
 Gradient (Danskin, envelope): ``d g3 = -lambda*^T dG x* + x*^T dxi + sum_i d(-log D_i)/d nu_i . d nu_i``
@@ -35,6 +36,7 @@ at the worst wrench (the Lagrangian's partial derivative; no null-space basis is
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -168,7 +170,7 @@ def analytic_center(
     start : (n,) float
         Strictly feasible: ``G start = w`` (to rounding) and inside every cone.
     tolerance : float
-        Stop when the Newton decrement ``lambda^2 / 2`` is below this.
+        Stop when the Newton decrement ``lambda^2 / 2`` is below ``tolerance * (1 + |F|)``.
 
     Raises
     ------
@@ -195,7 +197,8 @@ def analytic_center(
         step = np.linalg.solve(kkt, rhs)[:n]
         decrement = 0.5 * float(step @ hessian @ step)
         decrements.append(decrement)
-        if decrement <= tolerance:
+        scale = 1.0 + abs(value)
+        if decrement <= tolerance * scale:
             break
         t = 1.0
         while True:
@@ -205,7 +208,11 @@ def analytic_center(
                 break
             t *= 0.5
             if t < 1e-12:
-                raise SolverError("min_analytic_center: the Newton line search failed")
+                break
+        if t < 1e-12:
+            if decrement <= 1e-8 * scale:
+                break  # converged to rounding: no step decreases F any more
+            raise SolverError("min_analytic_center: the Newton line search failed")
         x = trial
         value, gradient, hessian = barrier_value(contacts, x, xi, matrices)
     else:
@@ -269,6 +276,20 @@ class _Dual:
         return psi, x, H
 
 
+def _solve_each(systems: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve a batch of 6 x 6 systems; a singular one gets a NaN step (its seed stops)."""
+    try:
+        return np.linalg.solve(systems, rhs[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full_like(rhs, np.nan)
+        for i in range(len(rhs)):
+            try:
+                out[i] = np.linalg.solve(systems[i], rhs[i])
+            except np.linalg.LinAlgError:
+                pass
+        return out
+
+
 def _ascend(dual: _Dual, lam: np.ndarray, iterations: int, tolerance: float = 1e-13):
     """Monotone ascent of psi from every row of lam (s, 6), until the predicted increase
     ``g^T step`` is below ``tolerance * (1 + |psi|)``.
@@ -285,11 +306,17 @@ def _ascend(dual: _Dual, lam: np.ndarray, iterations: int, tolerance: float = 1e
         g = w - x @ dual.G.T
         residual = np.linalg.norm(g, axis=1)
         full = H + (eye[None] - np.einsum("si,sj->sij", w, w)) / norm[:, None, None]
+        healthy = np.all(np.isfinite(full), axis=(1, 2)) & ~done
+        full[~healthy] = -eye
+        H[~healthy] = -eye
+        g[~healthy] = 0.0
         newton = np.all(np.linalg.eigvalsh(full) < 0, axis=1)
         system = np.where(newton[:, None, None], -full, -H)
-        step = np.linalg.solve(system, g[..., None])[..., 0]
+        step = _solve_each(system, g)
         slope = np.sum(g * step, axis=1)
+        done |= ~healthy | ~np.isfinite(slope)
         done |= slope <= tolerance * (1.0 + np.abs(value))
+        step[done] = 0.0
         active = ~done
         if not np.any(active):
             break
@@ -335,16 +362,7 @@ def ray_starts(dual: _Dual, directions: np.ndarray) -> np.ndarray:
         a = np.broadcast_to(np.sum(xb[0] * Rx, axis=1), vb.shape[:2])
         b = np.einsum("ska,ka->sk", vb, Rx)
         c = np.einsum("ska,kab,skb->sk", vb, R, vb)
-        # smallest positive root of a - 2 b s + c s^2 (a > 0)
-        disc = b * b - a * c
-        with np.errstate(divide="ignore", invalid="ignore"):
-            root = np.where(
-                disc >= 0,
-                np.where(np.abs(c) > 1e-300, (b - np.sign(c) * np.sqrt(np.maximum(disc, 0))) / c, a / (2 * b)),
-                np.inf,
-            )
-            other = np.where(disc >= 0, np.where(np.abs(c) > 1e-300, (b + np.sign(c) * np.sqrt(np.maximum(disc, 0))) / c, np.inf), np.inf)
-        roots = np.where(root > 0, root, np.where(other > 0, other, np.inf))
+        roots = _first_positive_root(a, b, c)
         limit = np.minimum(limit, roots.min(axis=1))
         a_terms.append(a)
         b_terms.append(b)
@@ -365,13 +383,26 @@ def ray_starts(dual: _Dual, directions: np.ndarray) -> np.ndarray:
     return directions * scale[:, None]
 
 
+def _first_positive_root(a, b, c):
+    """Smallest positive root of ``a - 2 b s + c s^2`` (a > 0), ``inf`` where there is none."""
+    disc = b * b - a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.sqrt(np.maximum(disc, 0.0))
+        quadratic = np.abs(c) > 1e-300
+        first = np.where(quadratic, (b - root) / c, a / (2.0 * b))
+        second = np.where(quadratic, (b + root) / c, np.inf)
+    low, high = np.minimum(first, second), np.maximum(first, second)
+    best = np.where(low > 0, low, np.where(high > 0, high, np.inf))
+    return np.where(disc >= 0, best, np.inf)
+
+
 def _bisect_slope(slope, finite, limit):
     """Bisection for the zero of a decreasing slope on (0, limit) (doubling where limit is inf)."""
     high = np.where(finite, limit, 1.0)
     while not np.all(finite | (slope(high) < 0)):
         high = np.where(finite | (slope(high) < 0), high, 2.0 * high)
     low = np.zeros(len(limit))
-    for _ in range(60):
+    for _ in range(45):  # 2^-45 of the interval: the ascent polishes the rest
         middle = 0.5 * (low + high)
         rising = slope(middle) > 0
         low = np.where(rising, middle, low)
@@ -379,11 +410,25 @@ def _bisect_slope(slope, finite, limit):
     return np.maximum(low, 1e-6 * np.where(finite, limit, 1.0))
 
 
-def seed_directions(G: np.ndarray) -> np.ndarray:
-    """The 24 seed wrench directions: ``+-e_j`` and ``+-`` the left singular vectors of G."""
+@functools.lru_cache(maxsize=1)
+def _generic_directions() -> np.ndarray:
+    """24 fixed, generic unit vectors of R^6 (a fixed generator seed: deterministic)."""
+    directions = np.random.default_rng(20261212).normal(size=(24, 6))
+    return directions / np.linalg.norm(directions, axis=1, keepdims=True)
+
+
+def seed_directions(G: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    """24 seed wrench directions: fixed generic directions expressed in the basis of the left
+    singular vectors of G, each singular vector signed to have a nonnegative component along the
+    normal wrench sum ``G xi``, so the seeds turn with the grasp (a rigid motion moves them along).
+
+    Generic, not symmetric, seeds matter: from a seed in a symmetry plane of a symmetric grasp
+    (``+-e_j`` for three fingers on a great circle) the ascent stays in that plane and stops at a
+    stationary point that is not the maximum."""
     U = np.linalg.svd(G, full_matrices=False)[0]
-    basis = np.concatenate([np.eye(6), U.T])
-    return np.concatenate([basis, -basis])
+    reference = G @ xi
+    signs = np.where(reference @ U < 0, -1.0, 1.0)
+    return _generic_directions() @ (U * signs).T
 
 
 @dataclass(frozen=True, eq=False)
@@ -394,12 +439,9 @@ class WorstWrench:
     wrench: np.ndarray
     center: AnalyticCenter
     dual_value: float
-    seeds: int
 
 
-def worst_wrench(
-    contacts: ContactSet, internal: np.ndarray, hard_direction: np.ndarray | None = None, seeds: int | None = None
-) -> WorstWrench:
+def worst_wrench(contacts: ContactSet, internal: np.ndarray, hard_direction: np.ndarray | None = None) -> WorstWrench:
     """Maximise phi over the unit sphere (see the module docstring).
 
     Parameters
@@ -411,16 +453,12 @@ def worst_wrench(
         A wrench direction the grasp resists worst, added as a seed: the negative of the margin
         SOCP's wrench multiplier. Near the edge of force closure the domain of psi is a long horn
         along it and the worst wrench lies far out in that horn.
-    seeds : int, optional
-        Use only the first ``seeds`` of the 24 standard seed directions (tests).
     """
     G = grasp_map(contacts)
     xi = cone_axis(contacts)
     matrices = barrier_matrices(contacts)
     dual = _Dual(contacts, G, xi, matrices)
-    directions = seed_directions(G)
-    if seeds is not None:
-        directions = directions[:seeds]
+    directions = seed_directions(G, xi)
     if hard_direction is not None and np.linalg.norm(hard_direction) > 0:
         directions = np.concatenate([directions, [hard_direction / np.linalg.norm(hard_direction)]])
     # a short ascent from every seed, then the most promising ones to convergence
@@ -436,7 +474,7 @@ def worst_wrench(
     if not np.isfinite(barrier_value(contacts, start, xi, matrices, derivatives=False)[0]):
         start = feasible_start(contacts, w, G, internal)
     center = analytic_center(contacts, w, start, G)
-    return WorstWrench(center.value, w, center, value, len(directions))
+    return WorstWrench(center.value, w, center, value)
 
 
 def analytic_center_gradient(contacts: ContactSet, center: AnalyticCenter):
