@@ -201,6 +201,9 @@ def snapshot_figure(scene, view=None, width: int = 800, height: int = 600, title
     triangles, colours, normals = scene_triangles(scene)
     elevation, azimuth = view if view is not None else (25.0, -60.0)
     eye = eye_direction(elevation, azimuth)
+    # opaque closed meshes: faces turned away from the viewer are hidden, so they are culled
+    keep = (colours[:, 3] < 1.0) | (normals @ eye > 0)
+    triangles, colours, normals = triangles[keep], colours[keep], normals[keep]
     shaded = shaded_colours(normals, colours[:, :3], light_for(eye))
     # translucent cones are double-sided in the viewer: light their inner faces too
     back = np.sum(normals * eye, axis=1) < 0
@@ -212,8 +215,11 @@ def snapshot_figure(scene, view=None, width: int = 800, height: int = 600, title
     axes.set_proj_type("ortho")
     axes.view_init(elev=elevation, azim=azimuth)
     rgba = np.column_stack([shaded, colours[:, 3]])
-    # edges in the face colour hide the antialiasing seams between neighbouring triangles
-    collection = Poly3DCollection(triangles, facecolors=rgba, edgecolors=rgba, linewidths=0.15)
+    # edges in the face colour close the antialiasing seams between neighbouring opaque
+    # triangles (through which hidden parts would show); translucent faces get none
+    edges = rgba.copy()
+    edges[colours[:, 3] < 1.0, 3] = 0.0
+    collection = Poly3DCollection(triangles, facecolors=rgba, edgecolors=edges, linewidths=0.5)
     axes.add_collection3d(collection)
     corners = triangles.reshape(-1, 3)
     set_equal_box(axes, corners.min(axis=0), corners.max(axis=0), zoom=1.3)

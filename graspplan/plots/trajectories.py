@@ -28,13 +28,15 @@ def eye_direction(elevation: float, azimuth: float) -> np.ndarray:
 
 
 def face_normals(vertices, faces, center) -> np.ndarray:
-    """Unit normals of the (F, 3) triangles, turned to point away from ``center``."""
+    """Unit outward normals of the (F, 3) triangles of a consistently wound closed surface.
+
+    The faces' own winding gives the normals (right on non-convex parts too, such as a bore's
+    wall), all turned over when most of them point towards ``center`` (a mesh wound inwards)."""
     triangles = vertices[faces]
     normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
-    outward = np.sum(normals * (triangles.mean(axis=1) - center), axis=1) < 0
-    normals[outward] *= -1.0
-    return normals
+    away = np.sum(normals * (triangles.mean(axis=1) - center), axis=1) >= 0
+    return normals if away.mean() >= 0.5 else -normals
 
 
 def light_for(eye) -> np.ndarray:
@@ -55,12 +57,16 @@ def set_equal_box(axes, lower, upper, zoom: float = 1.45) -> None:
 
 
 def draw_object(axes, vertices, faces, center, eye, colour=OBJECT_COLOUR) -> None:
+    """The closed surface, opaque: faces turned away from the viewer are culled (they are hidden
+    on a closed surface), and edges drawn in the face colour close the antialiasing seams
+    through which the far side would otherwise show."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+    triangles = vertices[faces]
     normals = face_normals(vertices, faces, center)
-    collection = Poly3DCollection(
-        vertices[faces], facecolors=shaded_colours(normals, colour, light_for(eye)), edgecolors="none", linewidths=0
-    )
+    front = normals @ eye > 0
+    colours = shaded_colours(normals[front], colour, light_for(eye))
+    collection = Poly3DCollection(triangles[front], facecolors=colours, edgecolors=colours, linewidths=0.5)
     collection.set_zorder(1)
     axes.add_collection3d(collection)
 
