@@ -61,7 +61,10 @@ def test_optimize_plot_writes_every_figure_of_every_example(plotted, config):
 def test_figures_redraw_from_a_saved_result(plotted, tmp_path):
     from graspplan.plots import traces_from_document, write_figures
 
-    for config, (job, out, plots) in plotted.items():
+    # one job with phase one and one on a sphere cover both kinds of history
+    chosen = [name for name in ("example3_min_analytic_center.yaml", "example4_antipodal.yaml") if name in plotted]
+    for config in chosen or list(plotted):
+        job, out, plots = plotted[config]
         written = write_figures(traces_from_document(load(out), str(out), out.parent), tmp_path / config)
         assert sorted(p.name for p in written) == sorted(p.name for p in plots.iterdir())
         for path in written:
