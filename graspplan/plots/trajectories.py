@@ -17,8 +17,8 @@ from .traces import FlowTraces
 #: (elevation, azimuth) in degrees of the three views: two opposite sides, then from above
 VIEWS = ((25.0, -60.0), (25.0, 120.0), (80.0, -90.0))
 RANK_MARKERS = ("o", "s", "^", "D", "v", "P")
-#: icosphere subdivision level of the drawn object (1280 triangles for parametric surfaces)
-RESOLUTION = 3
+#: icosphere subdivision level of the drawn object (5120 triangles for parametric surfaces)
+RESOLUTION = 4
 
 
 def eye_direction(elevation: float, azimuth: float) -> np.ndarray:
