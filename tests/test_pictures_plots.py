@@ -278,3 +278,19 @@ def test_evaluate_plot_with_bad_contacts_exits_2_and_draws_nothing(tmp_path):
     result = runner.invoke(app, ["evaluate", str(config), "--contacts", str(contacts), "--plot", str(tmp_path / "plots")])
     assert result.exit_code == 2 and len(result.stderr.strip().splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["contacts.json"]
+
+
+def test_a_start_that_failed_at_once_is_left_out_of_every_figure():
+    from dataclasses import replace
+
+    from graspplan.plots.flows import merit_figure, quality_figure
+    from graspplan.plots.traces import Phase, Trace
+    from graspplan.plots.trajectories import trajectory_figure
+
+    data = _synthetic()
+    failed = Trace(1, False, (Phase("flow", "distance", np.empty(0), None, "inner_solve_failed"),))
+    data = replace(data, traces=data.traces + [failed])
+    quality = quality_figure(data)
+    assert [l.get_label() for l in quality.axes[1].get_lines()] == ["rank 1 (start 0)"]
+    assert merit_figure(data) is not None
+    assert trajectory_figure(data) is not None

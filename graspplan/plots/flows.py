@@ -3,7 +3,7 @@ figure of merit (finger distance, Fig. 18b; triangle perimeter, Fig. 20b; ``fc_m
 
 Every start's flow is drawn thin and grey; the starts of the reported grasps are drawn in colour,
 labelled with their rank. A start that needed phase one (the flow of ``fc_margin`` into force
-closure) has it drawn in its own panel, and the quality panel shades the iterations phase one
+closure) has it drawn in its own panel, and the other panels shade the iterations phase one
 took, so the x axis counts every iteration of the start (as Fig. 12 does).
 """
 

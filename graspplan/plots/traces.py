@@ -130,7 +130,7 @@ def traces_from_run(run) -> FlowTraces:
         ):
             if flow is None or "value" not in flow.history:
                 continue
-            points = np.asarray(flow.history["points"], dtype=float) if "points" in flow.history else None
+            points = _array(flow.history.get("points"), (problem.template.count, 3))
             phases.append(Phase(kind, quality, _values(flow.history["value"]), points, flow.reason.value))
         traces.append(Trace(result.start, result.ok, tuple(phases), ranks.get(result.start)))
     grasps = [
@@ -183,7 +183,9 @@ def _array(value, shape_tail) -> np.ndarray | None:
     if value is None:
         return None
     array = np.asarray(value, dtype=float)
-    return array if array.ndim == len(shape_tail) + 1 and array.shape[1:] == shape_tail else None
+    if array.ndim != len(shape_tail) + 1 or array.shape[1:] != shape_tail or len(array) == 0:
+        return None  # absent, empty (a flow that failed at its start) or not this job's shape
+    return array
 
 
 def traces_from_document(document: dict, file: str = "<result>", base_dir: Path | None = None) -> FlowTraces:
