@@ -194,3 +194,38 @@ def test_snapshot_draws_the_scene_in_its_colours(results, tmp_path):
         cosine = (image @ colour) / np.maximum(norms * np.linalg.norm(colour), 1e-12)
         assert np.count_nonzero(cosine > 0.995) > 20, f"finger {i + 1}'s colour is missing"
     assert math.isfinite(float(image.mean()))
+
+
+def _glb_json(path) -> dict:
+    """The JSON chunk of a binary glTF file, read by hand (glTF 2.0 spec, section 4.4)."""
+    import struct
+
+    data = path.read_bytes()
+    magic, version, length = struct.unpack("<4sII", data[:12])
+    assert (magic, version, length) == (b"glTF", 2, len(data))
+    chunk_length, chunk_type = struct.unpack("<I4s", data[12:20])
+    assert chunk_type == b"JSON"
+    return json.loads(data[20 : 20 + chunk_length])
+
+
+def test_glb_nodes_carry_finger_colours_as_pbr_materials(results, tmp_path):
+    from graspplan.plots.canvas import OBJECT_COLOUR, finger_colour
+
+    glb = tmp_path / "scene.glb"
+    assert runner.invoke(app, ["render", str(results["example5_symmetric.yaml"]), "-o", str(glb)]).exit_code == 0
+    tree = _glb_json(glb)
+    assert tree["asset"]["version"] == "2.0"
+    for node in tree["nodes"]:
+        if "mesh" not in node:
+            continue
+        material = tree["materials"][tree["meshes"][node["mesh"]]["primitives"][0]["material"]]
+        rgba = material["pbrMetallicRoughness"]["baseColorFactor"]
+        name = node["name"]
+        expected = OBJECT_COLOUR if name == "object" else finger_colour(int(name.rsplit("_", 1)[1]))
+        np.testing.assert_allclose(rgba[:3], expected, atol=1 / 255)
+        if name.startswith("cone_"):
+            assert material["alphaMode"] == "BLEND" and rgba[3] < 1
+        else:
+            assert material["alphaMode"] == "OPAQUE" and rgba[3] == 1
+    names = [node.get("name") for node in tree["nodes"]]
+    assert sorted(n for n in names if n) == sorted(["object"] + [f"{kind}_{i}" for kind in ("contact", "normal", "cone") for i in range(3)])
