@@ -1,9 +1,9 @@
 """Time integration of a servo run and its result (``graspplan.servo/1``).
 
-The state (fingertip poses, alpha_o, alpha_f, psi, normal forces) is integrated with Heun's
-method (explicit trapezoidal rule, second order): fingertip poses by ``p += dt p_dot`` and
-``R = exp(dt [omega]x) R`` with the averaged hybrid twist, the contact coordinates by
-Montana's forward equations. The object follows its desired trajectory exactly. The fingertip
+The state (fingertip poses, alpha_o, alpha_f, psi, normal forces) is integrated with a second
+order explicit method (two-step Adams-Bashforth by default, or Heun's): fingertip poses by
+``p += dt p_dot`` and ``R = exp(dt [omega]x) R`` with the combined hybrid twist, the contact
+coordinates by Montana's forward equations. The object follows its desired trajectory exactly. The fingertip
 poses and the contact coordinates are integrated independently, so the *contact residuals*
 (distance between the two contact points, ``|n_o + n_f|``, frame mismatch) measure the
 integration error; they are recorded and shrink like ``dt^2``.
@@ -39,7 +39,8 @@ def initial_state(system: ServoSystem, motion: ObjectMotion, object_coords, fing
     finger_rotation = rotation @ obj.frames @ contact_rotation3(angle) @ np.transpose(tip.frames, (0, 2, 1))
     contact = position + obj.points @ rotation.T
     finger_position = contact - np.einsum("kij,kj->ki", finger_rotation, tip.points)
-    return ServoState(finger_rotation, finger_position, object_coords, finger_coords, angle, np.array(force, dtype=float))
+    force = np.array(force, dtype=float)
+    return ServoState(finger_rotation, finger_position, object_coords, finger_coords, angle, force)
 
 
 def contact_residuals(system: ServoSystem, state: ServoState, rotation, position):
@@ -50,7 +51,8 @@ def contact_residuals(system: ServoSystem, state: ServoState, rotation, position
     tip = contact_forms(system.fingertip, state.finger_coords, "fingertip")
     object_frames = rotation @ obj.frames @ contact_rotation3(state.angle)
     finger_frames = state.finger_rotation @ tip.frames
-    gap = position + obj.points @ rotation.T - state.finger_position - np.einsum("kij,kj->ki", state.finger_rotation, tip.points)
+    finger_points = state.finger_position + np.einsum("kij,kj->ki", state.finger_rotation, tip.points)
+    gap = position + obj.points @ rotation.T - finger_points
     normal = object_frames[:, :, 2] - finger_frames[:, :, 2]  # z_f = -n_o in both
     frame = object_frames[:, :, 0] - finger_frames[:, :, 0]
     return np.linalg.norm(gap, axis=1), np.linalg.norm(normal, axis=1), np.linalg.norm(frame, axis=1)
@@ -111,17 +113,35 @@ class Recorder:
         self.size += 1
 
 
-def integrate(system: ServoSystem, motion: ObjectMotion, state: ServoState, time_step: float, record_every: int = 10, progress=None) -> Recorder:
-    """Run the servo loop over the whole motion with Heun's method; ``state`` ends as the final state.
+METHODS = ("adams_bashforth", "heun")
 
-    ``progress``, if given, is called with the fraction done (0 to 1) about a hundred times.
+
+def integrate(
+    system: ServoSystem,
+    motion: ObjectMotion,
+    state: ServoState,
+    time_step: float,
+    record_every: int = 10,
+    progress=None,
+    method: str = "adams_bashforth",
+) -> Recorder:
+    """Run the servo loop over the whole motion; ``state`` ends as the final state.
+
+    ``method``: ``"adams_bashforth"`` (two-step Adams-Bashforth, second order, one evaluation of
+    the servo law per step -- what a 1 kHz controller does; Heun's step starts it and restarts it
+    where the object's twist changes) or ``"heun"`` (explicit trapezoidal rule, second order, two
+    evaluations per step). ``progress``, if given, is called with the fraction done (0 to 1) about
+    a hundred times.
     """
+    if method not in METHODS:
+        raise ValueError(f"unknown integration method {method!r} (one of {', '.join(METHODS)})")
     steps = max(1, math.ceil(motion.duration / time_step - 1e-9))
     dt = motion.duration / steps
     recorder = Recorder(steps // record_every + 2, len(state.angle))
     every = max(1, steps // 100)
     t = 0.0
     stage = state.copy()
+    previous, previous_segment = None, -1
     for step in range(steps + 1):
         t = step * dt
         segment = motion.segment(min(t + 0.5 * dt, motion.duration))
@@ -131,12 +151,16 @@ def integrate(system: ServoSystem, motion: ObjectMotion, state: ServoState, time
                 recorder.record(system, t, state, command, *motion.pose(t, segment))
             if step == steps:
                 break
-            _advance(stage, state, dt, first)
-            _, second = _rates(system, stage, motion, t + dt, segment)
+            if method == "heun" or previous is None or segment != previous_segment:
+                _advance(stage, state, dt, first)
+                _, second = _rates(system, stage, motion, t + dt, segment)
+                increment = tuple(0.5 * (a + b) for a, b in zip(first, second))
+            else:
+                increment = tuple(1.5 * a - 0.5 * b for a, b in zip(first, previous))
         except SurfaceError as error:
             raise SurfaceError(f"at t = {t:.6g} s: {error}") from None
-        average = tuple(0.5 * (a + b) for a, b in zip(first, second))
-        _advance(state, state, dt, average)  # each field is computed from its own old value
+        _advance(state, state, dt, increment)  # each field is computed from its own old value
+        previous, previous_segment = first, segment
         if progress is not None and step % every == 0:
             progress(step / steps)
     if progress is not None:
@@ -220,7 +244,11 @@ class ServoResult:
 
     def final(self) -> dict:
         contacts = [
-            {"point": _finite(p, "final point"), "normal": _finite(n, "final normal"), "coords": _finite(c, "final coords")}
+            {
+                "point": _finite(p, "final point"),
+                "normal": _finite(n, "final normal"),
+                "coords": _finite(c, "final coords"),
+            }
             for p, n, c in zip(self.final_points, self.final_normals, self.final_state.object_coords)
         ]
         r = self.recorder
@@ -253,4 +281,4 @@ def final_normals(system: ServoSystem, state: ServoState) -> np.ndarray:
     return contact_forms(system.surface, state.object_coords, "object").normals
 
 
-__all__ = ["SCHEMA", "ServoResult", "initial_state", "integrate", "contact_residuals", "rotation_exp", "triangle_perimeter"]
+__all__ = ["SCHEMA", "METHODS", "ServoResult", "initial_state", "integrate", "contact_residuals", "triangle_perimeter"]
