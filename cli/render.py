@@ -36,6 +36,9 @@ def render(
     height: int = typer.Option(600, "--height", min=64, max=4096, help="Snapshot height in pixels."),
     elevation: Optional[float] = typer.Option(None, "--elevation", help="Snapshot view elevation (degrees); chosen to show every contact when omitted."),
     azimuth: Optional[float] = typer.Option(None, "--azimuth", help="Snapshot view azimuth (degrees)."),
+    job_dir: Optional[Path] = typer.Option(
+        None, "--job-dir", help="Folder that relative paths in the result's job (mesh files) start from; default: the result's folder."
+    ),
 ) -> None:
     """Draw one grasp of a result as a 3-D scene: the object, contact points, normals and friction cones.
 
@@ -50,7 +53,13 @@ def render(
         from graspplan.plots.scene import best_view, result_scene, scene_glb, snapshot_png
 
         document = load_result(result)
-        scene, normals, title = result_scene(document, grasp, str(result), result.parent)
+        base = result.parent if job_dir is None else job_dir
+        try:
+            scene, normals, title = result_scene(document, grasp, str(result), base)
+        except SpecError as error:
+            if error.key.startswith("object") and "not found" in error.message and job_dir is None:
+                raise SpecError(error.file, error.key, error.message + " (give the job file's folder with --job-dir)") from None
+            raise
         files = []
         if output is not None:
             files.append((output, scene_glb(scene)))

@@ -11,14 +11,25 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def example_configs() -> list[Path]:
-    """Every grasp job in configs/ (fixture and servo jobs have their own pictures, if any)."""
+def grasp_configs() -> list[Path]:
+    """Every grasp job in configs/ (fixture and servo jobs draw their own pictures)."""
     configs = []
     for path in sorted((ROOT / "configs").glob("*.yaml")):
         data = yaml.safe_load(path.read_text())
         if not any(key in data for key in ("fixture", "servo")):
             configs.append(path)
     return configs
+
+
+def example_configs() -> list[Path]:
+    """The paper's examples (configs/example*.yaml): optimised and drawn end to end."""
+    return [path for path in grasp_configs() if path.name.startswith("example")]
+
+
+def object_configs() -> list[Path]:
+    """The other grasp jobs (mesh and CSG objects): drawn from contacts placed on the object,
+    since their optimisation is too slow for the picture tests."""
+    return [path for path in grasp_configs() if not path.name.startswith("example")]
 
 
 def small_copy(config: Path, folder: Path, starts: int = 2, iterations: int = 10, history: bool = True) -> Path:

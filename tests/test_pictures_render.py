@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from graspplan.cli.main import app
-from pictures_support import assert_picture, example_configs, load, small_copy
+from pictures_support import assert_picture, example_configs, load, object_configs, small_copy
 
 runner = CliRunner()
 
@@ -229,3 +229,57 @@ def test_glb_nodes_carry_finger_colours_as_pbr_materials(results, tmp_path):
             assert material["alphaMode"] == "OPAQUE" and rgba[3] == 1
     names = [node.get("name") for node in tree["nodes"]]
     assert sorted(n for n in names if n) == sorted(["object"] + [f"{kind}_{i}" for kind in ("contact", "normal", "cone") for i in range(3)])
+
+
+@pytest.mark.parametrize("config", [c.name for c in object_configs()])
+def test_mesh_and_csg_objects_are_drawn_and_rendered(config, tmp_path):
+    """Contacts placed at random on the object, written as a result; render rebuilds the object
+    from the result's job (relative mesh paths from --job-dir), and the contacts figure draws it."""
+    from graspplan.plots.traces import FlowTraces, Grasp
+    from graspplan.plots.trajectories import trajectory_figure
+    from graspplan.problem import ContactTemplate, build_surface
+    from graspplan.result import to_json
+    from graspplan.spec import job_to_dict, load_job
+
+    from pictures_support import ROOT
+
+    path = ROOT / "configs" / config
+    job = load_job(path)
+    surface = build_surface(job, str(path), path.parent)
+    sample = surface.random(np.random.default_rng(0), job.contacts.count)
+    contacts = [
+        {"point": p.tolist(), "normal": n.tolist(), "model": job.contacts.model, "mu": job.contacts.mu}
+        for p, n in zip(sample.points, sample.normals)
+    ]
+    document = {"schema": "graspplan.result/1", "job": job_to_dict(job), "grasps": [{"rank": 1, "contacts": contacts}]}
+    result = tmp_path / "result.json"
+    result.write_text(to_json(document))
+    glb, png = tmp_path / "scene.glb", tmp_path / "scene.png"
+    arguments = ["render", str(result), "-o", str(glb), "--png", str(png), "--job-dir", str(path.parent)]
+    outcome = runner.invoke(app, arguments)
+    assert outcome.exit_code == 0, outcome.output
+    _check_scene(glb, document["grasps"][0])
+    assert_picture(png, 800, 600)
+    template = ContactTemplate.from_job(job, surface)
+    data = FlowTraces(job.name, surface, template, job.quality, "", [], [Grasp(1, None, sample.points, sample.normals, math.nan)])
+    figure = trajectory_figure(data)
+    assert len(figure.axes) == 3
+
+
+def test_a_relative_mesh_path_without_job_dir_says_how_to_fix_it(tmp_path):
+    from graspplan.result import to_json
+    from graspplan.spec import job_to_dict, load_job
+
+    from pictures_support import ROOT
+
+    meshes = [c for c in object_configs() if "mesh:" in c.read_text()]
+    if not meshes:
+        pytest.skip("no mesh job in configs/")
+    job = load_job(meshes[0])
+    contact = {"point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0]}
+    result = tmp_path / "result.json"
+    result.write_text(to_json({"schema": "graspplan.result/1", "job": job_to_dict(job), "grasps": [{"contacts": [contact]}]}))
+    outcome = runner.invoke(app, ["render", str(result), "--png", str(tmp_path / "scene.png")])
+    assert outcome.exit_code == 2
+    assert "file not found" in outcome.stderr and "--job-dir" in outcome.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]

@@ -254,8 +254,9 @@ def result_scene(document: dict, rank: int = 1, file: str = "<result>", base_dir
         raise SpecError(file, f"grasps[{rank - 1}].contacts", "a normal is zero")
     models = [c.get("model", job.contacts.model) for c in contacts]
     mu = [c.get("mu", job.contacts.mu) for c in contacts]
-    quality = grasps[rank - 1].get("quality", {})
-    value = quality.get("value")
-    shown = "n/a" if value is None else f"{value:.6g}"
-    title = f"{job.name}: grasp {rank}, {quality.get('name', job.quality)} = {shown}"
+    quality = grasps[rank - 1].get("quality")
+    title = f"{job.name}: grasp {rank}"
+    if isinstance(quality, dict) and "name" in quality:
+        value = quality.get("value")
+        title += f", {quality['name']} = " + ("n/a" if value is None else f"{value:.6g}")
     return grasp_scene(surface, points, normals, models, mu), normals, title
