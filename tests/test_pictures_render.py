@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -61,8 +62,44 @@ def test_render_writes_a_glb_with_one_marker_set_per_contact_and_a_png(results, 
     assert_picture(png, 800, 600)
 
 
-def test_render_grasp_n_and_the_stated_png_size(results, tmp_path):
-    out = results["example5_symmetric.yaml"]
+def _placed_result(folder, config, grasps):
+    """A result file for ``config``'s job with the given grasps ((k, 3) outward normals on a
+    sphere about the origin: points = radius * normals), written without optimising."""
+    from graspplan.result import to_json
+    from graspplan.spec import job_to_dict, load_job
+
+    from pictures_support import ROOT
+
+    job = load_job(ROOT / "configs" / config)
+    radius = job.object.sphere.radius
+    records = []
+    for rank, normals in enumerate(grasps, start=1):
+        contacts = []
+        for n in np.asarray(normals, dtype=float):
+            n = n / np.linalg.norm(n)
+            contacts.append({"point": (radius * n).tolist(), "normal": n.tolist(), "model": job.contacts.model, "mu": job.contacts.mu})
+        records.append({"rank": rank, "quality": {"name": job.quality, "value": 0.0, "sense": "minimise"}, "contacts": contacts})
+    path = folder / f"{Path(config).stem}.json"
+    path.write_text(to_json({"schema": "graspplan.result/1", "job": job_to_dict(job), "grasps": records}))
+    return path
+
+
+@pytest.fixture(scope="module")
+def placed(tmp_path_factory):
+    """Results of Examples 4 and 5 with their known optima placed by hand (render needs no optimiser):
+    antipodal contacts, and two symmetric grasps (on the equator, and on a tilted great circle)."""
+    folder = tmp_path_factory.mktemp("placed")
+    turn = 2 * np.pi / 3
+    equator = [[np.cos(a), np.sin(a), 0.0] for a in (0.0, turn, 2 * turn)]
+    tilted = [[np.cos(a), 0.5 * np.sin(a), np.sqrt(0.75) * np.sin(a)] for a in (0.3, 0.3 + turn, 0.3 + 2 * turn)]
+    return {
+        "example4_antipodal.yaml": _placed_result(folder, "example4_antipodal.yaml", [[[1, 0, 0], [-1, 0, 0]]]),
+        "example5_symmetric.yaml": _placed_result(folder, "example5_symmetric.yaml", [equator, tilted]),
+    }
+
+
+def test_render_grasp_n_and_the_stated_png_size(placed, tmp_path):
+    out = placed["example5_symmetric.yaml"]
     document = load(out)
     assert len(document["grasps"]) >= 2
     glb, png = tmp_path / "second.glb", tmp_path / "second.png"
@@ -72,10 +109,10 @@ def test_render_grasp_n_and_the_stated_png_size(results, tmp_path):
     assert_picture(png, 320, 240)
 
 
-def test_friction_cones_have_half_angle_atan_mu_around_the_normal(results):
+def test_friction_cones_have_half_angle_atan_mu_around_the_normal(placed):
     from graspplan.plots.scene import result_scene
 
-    document = load(results["example5_symmetric.yaml"])
+    document = load(placed["example5_symmetric.yaml"])
     scene, _, _ = result_scene(document, 1)
     for i, contact in enumerate(document["grasps"][0]["contacts"]):
         cone = scene.geometry[f"cone_{i}"]
@@ -94,13 +131,10 @@ def test_friction_cones_have_half_angle_atan_mu_around_the_normal(results):
 
 
 def test_frictionless_contacts_have_no_cones(tmp_path):
-    job = tmp_path / "fpc.yaml"
-    job.write_text(
-        "object: {ellipsoid: {radii: [1.0, 1.0, 3.0]}}\ncontacts: {count: 2, model: fpc}\nquality: distance\n"
-        "search: {starts: 2, max_iterations: 20}\n"
-    )
+    job = {"name": "fpc", "object": {"ellipsoid": {"radii": [1.0, 1.0, 3.0]}}, "contacts": {"count": 2, "model": "fpc"}, "quality": "distance"}
+    contacts = [{"point": [s, 0.0, 0.0], "normal": [s, 0.0, 0.0], "model": "fpc"} for s in (1.0, -1.0)]
     out, glb = tmp_path / "out.json", tmp_path / "scene.glb"
-    assert runner.invoke(app, ["optimize", str(job), "-o", str(out)]).exit_code == 0
+    out.write_text(json.dumps({"schema": "graspplan.result/1", "job": job, "grasps": [{"rank": 1, "contacts": contacts}]}))
     assert runner.invoke(app, ["render", str(out), "-o", str(glb)]).exit_code == 0
     scene = _check_scene(glb, load(out)["grasps"][0])
     assert not any(name.startswith("cone_") for name in scene.geometry)
@@ -136,8 +170,8 @@ def _broken_json(tmp_path):
     return path
 
 
-def _bad_contact(tmp_path, results):
-    document = load(results["example4_antipodal.yaml"])
+def _bad_contact(tmp_path, placed):
+    document = load(placed["example4_antipodal.yaml"])
     document["grasps"][0]["contacts"][1]["normal"] = [0.0, "up"]
     path = tmp_path / "bad_contact.json"
     path.write_text(json.dumps(document))
@@ -145,19 +179,19 @@ def _bad_contact(tmp_path, results):
 
 
 BAD = [
-    (lambda tmp, results: tmp / "missing.json", [], "missing.json: file not found"),
-    (lambda tmp, results: _broken_json(tmp), [], "not valid JSON"),
-    (lambda tmp, results: _not_a_result(tmp), [], "schema: not a graspplan result"),
-    (lambda tmp, results: _empty_result(tmp), [], "grasps: the result holds no grasp"),
+    (lambda tmp, placed: tmp / "missing.json", [], "missing.json: file not found"),
+    (lambda tmp, placed: _broken_json(tmp), [], "not valid JSON"),
+    (lambda tmp, placed: _not_a_result(tmp), [], "schema: not a graspplan result"),
+    (lambda tmp, placed: _empty_result(tmp), [], "grasps: the result holds no grasp"),
     (_bad_contact, [], "grasps[0].contacts[1].normal: must be three numbers"),
-    (lambda tmp, results: results["example4_antipodal.yaml"], ["--grasp", "9"], "no grasp 9"),
-    (lambda tmp, results: results["example4_antipodal.yaml"], ["--grasp", "0"], "no grasp 0"),
+    (lambda tmp, placed: placed["example4_antipodal.yaml"], ["--grasp", "9"], "no grasp 9"),
+    (lambda tmp, placed: placed["example4_antipodal.yaml"], ["--grasp", "0"], "no grasp 0"),
 ]
 
 
 @pytest.mark.parametrize("make, extra, words", BAD, ids=[b[2].split(":")[0][:24] for b in BAD])
-def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, results, make, extra, words):
-    source = make(tmp_path, results)
+def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, placed, make, extra, words):
+    source = make(tmp_path, placed)
     outputs = tmp_path / "outputs"
     outputs.mkdir()
     glb, png = outputs / "scene.glb", outputs / "scene.png"
@@ -172,20 +206,20 @@ def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, results, make, 
     "arguments, words",
     [([], "needs -o FILE.glb and/or --png"), (["-o", "scene.obj"], "must end in .glb")],
 )
-def test_render_needs_a_glb_or_png_target(results, tmp_path, arguments, words):
+def test_render_needs_a_glb_or_png_target(placed, tmp_path, arguments, words):
     arguments = [str(tmp_path / a) if a.endswith(".obj") else a for a in arguments]
-    result = runner.invoke(app, ["render", str(results["example4_antipodal.yaml"]), *arguments])
+    result = runner.invoke(app, ["render", str(placed["example4_antipodal.yaml"]), *arguments])
     assert result.exit_code == 2 and words in result.stderr
     assert list(tmp_path.iterdir()) == []
 
 
-def test_snapshot_draws_the_scene_in_its_colours(results, tmp_path):
+def test_snapshot_draws_the_scene_in_its_colours(placed, tmp_path):
     """The PNG shows every finger's colour (the markers are in the picture, not only the object)."""
     from graspplan.plots.canvas import finger_colour
     from pictures_support import read_png
 
     png = tmp_path / "scene.png"
-    assert runner.invoke(app, ["render", str(results["example5_symmetric.yaml"]), "--png", str(png)]).exit_code == 0
+    assert runner.invoke(app, ["render", str(placed["example5_symmetric.yaml"]), "--png", str(png)]).exit_code == 0
     image = read_png(png)[:, :, :3]
     for i in range(3):
         colour = np.array(finger_colour(i))
@@ -208,11 +242,11 @@ def _glb_json(path) -> dict:
     return json.loads(data[20 : 20 + chunk_length])
 
 
-def test_glb_nodes_carry_finger_colours_as_pbr_materials(results, tmp_path):
+def test_glb_nodes_carry_finger_colours_as_pbr_materials(placed, tmp_path):
     from graspplan.plots.canvas import OBJECT_COLOUR, finger_colour
 
     glb = tmp_path / "scene.glb"
-    assert runner.invoke(app, ["render", str(results["example5_symmetric.yaml"]), "-o", str(glb)]).exit_code == 0
+    assert runner.invoke(app, ["render", str(placed["example5_symmetric.yaml"]), "-o", str(glb)]).exit_code == 0
     tree = _glb_json(glb)
     assert tree["asset"]["version"] == "2.0"
     for node in tree["nodes"]:
