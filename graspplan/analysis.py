@@ -41,14 +41,27 @@ def applicable_metrics(models) -> list[str]:
     return [name for name in quality_registry.names() if not quality_registry.get(name).applicable(models)]
 
 
-def analyse(contacts: ContactSet, names=None) -> Analysis:
-    """Every applicable metric (or those named), their brackets and the force-closure certificate."""
+#: metrics whose certified bracket every result carries (``output.bounds: epsilon_l1``, the
+#: default); ``output.bounds: all`` brackets every metric found by a nonconvex search.
+BRACKETED = ("epsilon_l1", "max_normal_force")
+
+
+def analyse(contacts: ContactSet, names=None, bounds: str = "epsilon_l1") -> Analysis:
+    """Every applicable metric (or those named), their brackets and the force-closure certificate.
+
+    Parameters
+    ----------
+    bounds : {"epsilon_l1", "all"}
+        Which metrics get a certified ``[lower, upper]`` bracket: those of ``BRACKETED`` (the L1
+        epsilon and g2 = 1 / epsilon_l1, one computation), or every one that offers it.
+    """
     names = applicable_metrics(contacts.models) if names is None else list(names)
     metrics, bounds, reasons = {}, {}, {}
     for name in names:
         function = quality_registry.get(name)
         try:
-            evaluation = function.evaluate(contacts, gradient=False, bounds=True)
+            bracket = bounds == "all" or name in BRACKETED
+            evaluation = function.evaluate(contacts, gradient=False, bounds=bracket)
         except SolverError as error:
             metrics[name] = None
             reasons[name] = f"inner solve failed: {error}"

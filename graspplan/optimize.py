@@ -62,7 +62,7 @@ def run_job(
     if not chosen:
         errors = "; ".join(r.error for r in results if r.error)[:500]
         raise SolverError(f"no start of {job.name} produced a grasp ({errors or 'every value was infinite'})")
-    grasps = [_grasp(problem, rank, result) for rank, result in enumerate(chosen, start=1)]
+    grasps = [_grasp(problem, rank, result, job.output.bounds) for rank, result in enumerate(chosen, start=1)]
     failed = sum(1 for r in results if not r.ok)
     stats = {
         "starts": len(results),
@@ -86,12 +86,12 @@ def _job_record(job: Job, problem: Problem) -> dict:
     return record
 
 
-def _grasp(problem: Problem, rank: int, result: StartResult) -> dict:
+def _grasp(problem: Problem, rank: int, result: StartResult, job_bounds: str) -> dict:
     sample = result.flow.sample
     surface = problem.surface
     coords = surface.coords_of(sample.points) if surface.has_coords else None
     contacts = problem.contacts(sample)
-    analysis = analyse(contacts)
+    analysis = analyse(contacts, bounds=job_bounds)
     evaluation = result.flow.evaluation
     search = {
         "start": result.start,

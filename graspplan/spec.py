@@ -125,6 +125,7 @@ class SearchSpec:
 class OutputSpec:
     keep: PositiveInt = 5
     history: Bool = False
+    bounds: Literal["epsilon_l1", "all"] = "epsilon_l1"
 
 
 # -- the job -----------------------------------------------------------------------------------

@@ -36,6 +36,24 @@ METHOD = "closed-form support function; screened seeds and tangent-plane SOCP it
 BOUNDS_METHOD = "lower: inradius of the convex hull of support points (inner polytope, Qhull); upper: h(d*)"
 
 
+# Certified solves (bounds asked for) keyed on the contacts' data: epsilon_l1 and max_normal_force,
+# epsilon_l2 and max_transfer share one bracket when a result reports all of them. Small and FIFO.
+_CERTIFIED: dict = {}
+_CERTIFIED_SIZE = 16
+
+
+def _data_key(contacts: ContactSet, budget) -> tuple:
+    return (
+        budget,
+        contacts.points.tobytes(),
+        contacts.normals.tobytes(),
+        tuple(m.value for m in contacts.models),
+        contacts.mu.tobytes(),
+        contacts.torsion_mu.tobytes(),
+        contacts.torque_scale,
+    )
+
+
 def epsilon_gradient(contacts: ContactSet, support: SupportFunction, direction, force):
     """Danskin gradient ``(dr/dp, dr/dn)`` of ``r = d^T G x`` at the worst direction and force."""
     grad_p, grad_n = grasp_map_adjoint(contacts, np.outer(direction, force))
@@ -78,13 +96,30 @@ class Epsilon(QualityFunction):
         return direction[None, :]
 
     def solve(self, contacts: ContactSet, bounds: bool | None = None):
-        """``(r, support, worst, details)`` with details JSON-ready (bracket when asked for)."""
+        """``(r, support, worst, details)`` with details JSON-ready (bracket when asked for).
+
+        A solve with its bracket is remembered for the same contact data (``_CERTIFIED``), so the
+        functions of one budget (``epsilon_l1`` and ``max_normal_force``, ``epsilon_l2`` and
+        ``max_transfer``) compute it once per reported grasp."""
+        certified = self.bounds if bounds is None else bounds
+        key = _data_key(contacts, self.budget) if certified else None
+        if key is not None and key in _CERTIFIED:
+            r, support, worst, details = _CERTIFIED[key]
+            return r, support, worst, dict(details)
+        result = self._solve(contacts, certified)
+        if key is not None:
+            if len(_CERTIFIED) >= _CERTIFIED_SIZE:
+                _CERTIFIED.pop(next(iter(_CERTIFIED)))
+            _CERTIFIED[key] = (result[0], result[1], result[2], dict(result[3]))
+        return result
+
+    def _solve(self, contacts: ContactSet, certified: bool):
         support = SupportFunction(contacts, self.budget)
         worst = worst_direction(support, starts=self._starts(contacts))
         if worst.value > 0:
             self._previous = (np.array(contacts.points), worst.direction)
         details = {"budget": self.budget.value, "method": METHOD, "steps": worst.steps}
-        if self.bounds if bounds is None else bounds:
+        if certified:
             interval = bracket(support, worst, self.tolerance)
             worst = interval.worst
             details["bounds"] = [interval.lower, interval.upper]
