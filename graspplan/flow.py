@@ -115,7 +115,8 @@ def gradient_flow(
     settings : FlowSettings
     target : float, optional
         Stop as soon as the quality value (not the loss) reaches ``target`` in the direction
-        of improvement (phase one: into force closure).
+        of improvement (phase one: into force closure). Such a flow ignores the tolerance tests
+        and ends only at the target, after ``max_iterations``, or when no step decreases the loss.
     record : bool
         Keep the history of accepted iterates.
     """
@@ -152,7 +153,10 @@ def gradient_flow(
         squares = (gradient * gradient).sum(axis=1)
         gnorm2 = float(squares.sum())
         norms = np.sqrt(squares)
-        if np.sqrt(gnorm2) * size <= tol * max(1.0, abs(loss)):
+        # a flow with a target (phase one) does not stop short of it on a small gradient or a
+        # small decrease: near a zero margin both are small long before the target is reached
+        floor = 0.0 if target is not None else tol * max(1.0, abs(loss))
+        if np.sqrt(gnorm2) * size <= floor:
             return finish(sample, evaluation, iteration, StopReason.GRADIENT)
         largest = float(norms.max())
         if step is None:
@@ -179,6 +183,6 @@ def gradient_flow(
         change = loss - new_loss
         sample, loss, gradient, evaluation = trial, new_loss, new_gradient, new_evaluation
         remember(sample, sign * loss)
-        if change <= tol * max(1.0, abs(loss)):
+        if target is None and change <= tol * max(1.0, abs(loss)):
             return finish(sample, evaluation, iteration + 1, StopReason.VALUE)
     return finish(sample, evaluation, settings.max_iterations, StopReason.MAX_ITERATIONS)
