@@ -170,3 +170,13 @@ def test_locators_alone_run_without_the_holding_rule_on_two_workers(tmp_path):
         assert {c["role"] for c in layout["contacts"]} == {"locator"}
         assert not layout["fixture"]["form_closure"]["form_closure"]
         assert layout["fixture"]["loading"]["accessible"]
+
+
+def test_fixture_results_are_deterministic_for_a_seed(tmp_path):
+    data = block_job(clamps=True, starts=2, max_iterations=30)
+    documents = []
+    for name in ("a.yaml", "b.yaml"):
+        result, out = _run(tmp_path, data, name)
+        assert result.exit_code == 0, result.output
+        documents.append(json.loads(out.read_text()))
+    assert documents[0]["grasps"] == documents[1]["grasps"]
