@@ -125,3 +125,20 @@ def test_the_flow_finds_the_closed_form_optimum_of_the_321_layout():
     optimum = 2 * (60.0 * 30.0 / 2) * 60.0 / 50.0**3
     assert abs(determinant) == pytest.approx(optimum, rel=5e-3)
     assert np.all(problem.surface.admissible(result.sample))
+
+
+def test_d_optimality_and_the_margin_do_not_change_under_rotation_or_permutation():
+    from scipy.spatial.transform import Rotation
+
+    from graspplan.fixture.forces import frictionless_margin
+
+    contacts = block_321(BOTTOM, SIDE, END, CLAMPS)
+    function = registry.get("d_optimality")
+    value = function.evaluate(contacts, gradient=False).value
+    margin = frictionless_margin(contacts)
+    for seed in range(3):
+        R = Rotation.random(random_state=seed).as_matrix()
+        order = np.random.default_rng(seed).permutation(contacts.count)
+        moved = ContactSet.uniform(contacts.points[order] @ R.T, contacts.normals[order] @ R.T, "fpc", torque_scale=50.0)
+        assert function.evaluate(moved, gradient=False).value == pytest.approx(value, rel=1e-10)
+        assert frictionless_margin(moved) == pytest.approx(margin, abs=1e-8)
