@@ -124,7 +124,9 @@ def test_the_form_closure_margin_gradient_matches_finite_differences():
         return function.evaluate(ContactSet.uniform(p, n, "fpc", torque_scale=L), gradient=False).value
 
     evaluation = function.evaluate(ContactSet.uniform(points, normals, "fpc", torque_scale=L))
-    assert evaluation.value == pytest.approx(_margin_by_linprog(ContactSet.uniform(points, normals, "fpc", torque_scale=L)), abs=1e-8)
+    # the smooth margin lies within tau log k below the LP margin
+    exact = _margin_by_linprog(ContactSet.uniform(points, normals, "fpc", torque_scale=L))
+    assert exact - function.tau * np.log(9) - 1e-9 <= evaluation.value <= exact + 1e-9
     scale = np.abs(evaluation.grad_points).max()
     assert np.allclose(evaluation.grad_points, central_difference(lambda p: value(p, normals), points, 1e-5), atol=1e-5 * scale + 1e-9)
     fd = normal_difference(lambda n: value(points, n), normals, 1e-6)
