@@ -60,6 +60,6 @@ def analyse(contacts: ContactSet, names=None) -> Analysis:
             metrics[name] = None
             reasons[name] = evaluation.reason or "not finite"
         if "bounds" in evaluation.details:
-            bounds[name] = [float(b) for b in evaluation.details["bounds"]]
+            bounds[name] = [None if b is None else float(b) for b in evaluation.details["bounds"]]
     force_closure, certificate = certify(contacts)  # the only place that decides force closure
     return Analysis(metrics, bounds, reasons, bool(force_closure), certificate)

@@ -170,7 +170,7 @@ class MinSingularValue(QualityFunction):
     name = "min_singular_value"
     sense = Sense.MAXIMISE
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True) -> Evaluation:
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         G = grasp_map(contacts)
         if G.shape[1] < 6:
             zero = np.zeros((contacts.count, 3))
