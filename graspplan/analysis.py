@@ -46,12 +46,12 @@ def applicable_metrics(models) -> list[str]:
 BRACKETED = ("epsilon_l1", "max_normal_force")
 
 
-def analyse(contacts: ContactSet, names=None, bounds: str = "epsilon_l1") -> Analysis:
+def analyse(contacts: ContactSet, names=None, brackets: str = "epsilon_l1") -> Analysis:
     """Every applicable metric (or those named), their brackets and the force-closure certificate.
 
     Parameters
     ----------
-    bounds : {"epsilon_l1", "all"}
+    brackets : {"epsilon_l1", "all"}
         Which metrics get a certified ``[lower, upper]`` bracket: those of ``BRACKETED`` (the L1
         epsilon and g2 = 1 / epsilon_l1, one computation), or every one that offers it.
     """
@@ -60,7 +60,7 @@ def analyse(contacts: ContactSet, names=None, bounds: str = "epsilon_l1") -> Ana
     for name in names:
         function = quality_registry.get(name)
         try:
-            bracket = bounds == "all" or name in BRACKETED
+            bracket = brackets == "all" or name in BRACKETED
             evaluation = function.evaluate(contacts, gradient=False, bounds=bracket)
         except SolverError as error:
             metrics[name] = None

@@ -91,7 +91,7 @@ def _grasp(problem: Problem, rank: int, result: StartResult, job_bounds: str) ->
     surface = problem.surface
     coords = surface.coords_of(sample.points) if surface.has_coords else None
     contacts = problem.contacts(sample)
-    analysis = analyse(contacts, bounds=job_bounds)
+    analysis = analyse(contacts, brackets=job_bounds)
     evaluation = result.flow.evaluation
     search = {
         "start": result.start,
