@@ -132,6 +132,8 @@ def evaluate_job(job: Job, contacts_path, file: str = "<job>", base_dir: Path | 
         Metric names; every applicable metric by default.
     """
     began = time.perf_counter()
+    if job.contacts is None:
+        raise SpecError(file, "fixture", "evaluate takes a grasp job (with a contacts section), not a fixture job")
     problem = build_problem(job, file, base_dir)
     surface = problem.surface
     spec = job.contacts

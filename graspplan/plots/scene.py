@@ -252,8 +252,9 @@ def result_scene(document: dict, rank: int = 1, file: str = "<result>", base_dir
     normals = np.array([c["normal"] for c in contacts], dtype=float)
     if np.any(np.linalg.norm(normals, axis=1) == 0):
         raise SpecError(file, f"grasps[{rank - 1}].contacts", "a normal is zero")
-    models = [c.get("model", job.contacts.model) for c in contacts]
-    mu = [c.get("mu", job.contacts.mu) for c in contacts]
+    fallback = job.contacts  # None for fixture jobs, whose contacts each carry model and mu
+    models = [c["model"] if "model" in c else fallback.model for c in contacts]
+    mu = [c["mu"] if "mu" in c else (fallback.mu if fallback is not None else None) for c in contacts]
     quality = grasps[rank - 1].get("quality")
     title = f"{job.name}: grasp {rank}"
     if isinstance(quality, dict) and "name" in quality:

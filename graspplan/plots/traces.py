@@ -176,7 +176,9 @@ def surface_of_result(document: dict, file: str = "<result>", base_dir: Path | N
     except SpecError as error:
         raise SpecError(file, "job." + error.key if error.key else "job", error.message) from None
     surface = build_surface(job, file, base_dir)
-    return job, surface, ContactTemplate.from_job(job, surface)
+    # fixture jobs have no contacts section: their contact records carry model and friction
+    template = ContactTemplate.from_job(job, surface) if job.contacts is not None else None
+    return job, surface, template
 
 
 def _array(value, shape_tail) -> np.ndarray | None:
@@ -202,7 +204,7 @@ def traces_from_document(document: dict, file: str = "<result>", base_dir: Path 
         normals = np.array([c["normal"] for c in record["contacts"]], dtype=float)
         value = record.get("quality", {}).get("value")
         grasps.append(Grasp(rank, start, points, normals, math.nan if value is None else float(value)))
-    k = template.count
+    k = template.count if template is not None else len(document["grasps"][0]["contacts"])
     traces = []
     runs = document.get("runs") or []
     if not isinstance(runs, list):

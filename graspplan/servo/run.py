@@ -46,6 +46,8 @@ def build_system(job: Job, file: str = "<job>", generic: bool = False) -> ServoS
     surface = build_surface(job, file)
     if not isinstance(surface, StarSurface):
         raise SpecError(file, "object", f"servoing needs a surface with a (u, v) chart, not a {surface.kind}")
+    if job.contacts is None:
+        raise SpecError(file, "contacts", "a servo job needs a contacts section")
     check_servo(spec, job.contacts.count, file)
     k = job.contacts.count
     scale = surface.size if job.torque_scale == "auto" else float(job.torque_scale)
