@@ -70,11 +70,12 @@ def retraction_table(surface, repeat: int):
         closest, faces = surface.global_closest(batch)
         return surface.at_faces(closest, faces)
 
+    cpu = time.process_time()
     step = _per_call(local_step, repeat)
     hinted = _per_call(hinted_project, repeat)
     glob = _per_call(global_project, max(10, repeat // 20))
     batched = _per_call(global_batch, 10)
-    print(f"retraction of 3 contacts on {surface.face_count} triangles")
+    print(f"retraction of 3 contacts on {surface.face_count} triangles ({time.process_time() - cpu:.1f} s of CPU for this table)")
     print(f"{'method':<44}{'per call':>12}{'vs step':>10}")
     print(f"{'step (bound |t|, local search)':<44}{step * 1e3:>9.3f} ms{1.0:>10.1f}")
     print(f"{'project with hint (bound from hint faces)':<44}{hinted * 1e3:>9.3f} ms{hinted / step:>10.1f}")
@@ -91,17 +92,18 @@ def flow_table(problem, quality: str, starts: int, workers: int, iterations: int
     samples = start_samples(problem, starts, seed=0)
     print(f"\n{starts} starts of {quality} ({problem.template.count} {problem.template.models[0].value} contacts), "
           f"at most {iterations} iterations each, {problem.surface.face_count} triangles")
-    print(f"{'processes':<12}{'seconds':>10}{'iterations':>12}{'ms / iteration':>16}{'converged':>11}{'best value':>14}")
+    print(f"{'processes':<12}{'seconds':>10}{'cpu s':>8}{'iterations':>12}{'ms / iteration':>16}{'converged':>11}{'best value':>14}")
     for count in (1, workers):
-        began = time.perf_counter()
+        began, cpu = time.perf_counter(), time.process_time()
         results = run_starts(problem, samples, settings, record=False, workers=count)
-        seconds = time.perf_counter() - began
+        seconds, cpu = time.perf_counter() - began, time.process_time() - cpu
         done = [r for r in results if r.ok]
         total = sum(r.iterations for r in results)
         converged = sum(r.flow.converged for r in done)
         values = [r.flow.evaluation.value for r in done]
         best = (min(values) if problem.quality.loss_sign() > 0 else max(values)) if values else float("nan")
-        print(f"{count:<12}{seconds:>10.2f}{total:>12}{1e3 * seconds / max(total, 1):>16.2f}{converged:>8}/{starts:<2}{best:>14.6g}")
+        cpu_text = f"{cpu:.2f}" if count == 1 else "-"  # worker processes' time is not ours
+        print(f"{count:<12}{seconds:>10.2f}{cpu_text:>8}{total:>12}{1e3 * seconds / max(total, 1):>16.2f}{converged:>8}/{starts:<2}{best:>14.6g}")
 
 
 def main(argv=None):
