@@ -130,3 +130,19 @@ def test_export_of_parametric_surfaces_and_bad_suffix(tmp_path):
         export_mesh(mesh, tmp_path / "ellipsoid.xyz")
     assert not (tmp_path / "ellipsoid.xyz").exists()
     assert len(object_mesh(build_surface(job), resolution=2).faces) == 320
+
+
+def test_workpieces_and_flows_are_deterministic():
+    from graspplan.flow import FlowSettings, gradient_flow
+    from graspplan.multistart import start_samples
+
+    first = workpiece({"difference": [BLOCK, BORE]}, round=0.4)
+    second = workpiece({"difference": [BLOCK, BORE]}, round=0.4)
+    assert np.array_equal(first.vertices, second.vertices) and np.array_equal(first.faces, second.faces)
+    problem = build_problem(parse_job({**BASE, "object": {"csg": {"shape": {"difference": [BLOCK, BORE]}, "round": 0.4}}}))
+    runs = []
+    for _ in range(2):
+        start = start_samples(problem, 2, seed=3)[1]
+        runs.append(gradient_flow(problem, start, FlowSettings(max_iterations=40), record=False))
+    assert np.array_equal(runs[0].sample.points, runs[1].sample.points)
+    assert runs[0].evaluation.value == runs[1].evaluation.value
