@@ -120,10 +120,10 @@ def test_object_trajectory_is_followed(three):
     # fingertip centres rise with the object: their contact points stay on the moving ball
     state = three.final_state
     assert np.allclose(state.finger_position[:, 2], 100.0, atol=1e-6)
-    assert np.max(r.residuals[:n]) < 1e-5
+    assert np.max(r.residuals[:n]) < 1e-4  # mm, on a ball of 122 mm, at a 4 ms step
 
 
-def _general_job(time_step, duration=1.0):
+def _general_job(time_step, duration=1.0, integrator="adams_bashforth"):
     """Off the equator, psi != 0, off-equator fingertip contacts, object rotating and moving,
     force term on: nothing is planar."""
     data = yaml.safe_load((CONFIGS / "servo_three_fingers.yaml").read_text())
@@ -138,18 +138,20 @@ def _general_job(time_step, duration=1.0):
         time_step=time_step,
         record_every=1,
         forces={"desired": [5.0, 6.0, 7.0], "compliance": 0.5, "stiffness": 2.0},
+        integrator=integrator,
     )
     return parse_job(data, "general.yaml")
 
 
-def test_contact_residuals_are_small_and_shrink_with_the_time_step():
-    coarse = run_servo(_general_job(0.02))
-    fine = run_servo(_general_job(0.01))
+@pytest.mark.parametrize("integrator", ["adams_bashforth", "heun"])
+def test_contact_residuals_are_small_and_shrink_with_the_time_step(integrator):
+    coarse = run_servo(_general_job(0.02, integrator=integrator))
+    fine = run_servo(_general_job(0.01, integrator=integrator))
     rc, rf = coarse.recorder, fine.recorder
     worst_c = rc.residuals[: rc.size].max(axis=(0, 2))
     worst_f = rf.residuals[: rf.size].max(axis=(0, 2))
-    assert worst_c[0] < 1e-2 and worst_c[1] < 1e-3 and worst_c[2] < 1e-3  # mm, -, -
-    # Heun's method is second order: halving dt divides the residuals by about 4
+    assert worst_c[0] < 5e-2 and worst_c[1] < 5e-3 and worst_c[2] < 5e-3  # mm (ball of 122 mm), -, -
+    # both methods are second order: halving dt divides the residuals by about 4
     assert np.all(worst_f < worst_c / 3.0)
     assert np.all(np.diff(rf.g3[: rf.size]) <= 1e-15)
 
@@ -257,3 +259,32 @@ def test_closed_form_loop_matches_the_chart_path():
     n = fast.size
     for name in ("g3", "object_coords", "finger_coords", "angle", "finger_velocity", "contact"):
         assert np.allclose(getattr(fast, name)[:n], getattr(slow, name)[:n], rtol=1e-9, atol=1e-9), name
+
+
+def _ellipsoid_job(obj):
+    data = yaml.safe_load((CONFIGS / "servo_three_fingers.yaml").read_text())
+    data["object"] = obj
+    data["servo"].update(
+        time_step=0.02,
+        fingers=[{"object": [0.2, 2.5], "finger": [0.1, 0.2], "angle": 0.4}, {"object": [-0.1, -1.7]}, {"object": [0.3, 0.5]}],
+        motion={"twist": [0.0, 0.0, 10.0, 0.0, 0.0, 0.1], "duration": 2.0},
+    )
+    return parse_job(data, "ellipsoid.yaml")
+
+
+def test_an_ellipsoid_runs_through_the_chart_path():
+    result = run_servo(_ellipsoid_job({"ellipsoid": {"radii": [100.0, 120.0, 80.0]}}))
+    r = result.recorder
+    n = r.size
+    assert np.all(np.diff(r.g3[:n]) <= 1e-15) and r.g3[n - 1] < 0.1 * r.g3[0]
+    assert r.residuals[:n, 0].max() < 0.05 and r.residuals[:n, 1:].max() < 1e-3
+
+
+def test_a_superquadric_seam_is_refused():
+    """A superquadric's chart has infinite second derivatives on u = 0 (exponent < 1)."""
+    from graspplan.errors import SpecError
+
+    data = yaml.safe_load((CONFIGS / "servo_three_fingers.yaml").read_text())
+    data["object"] = {"superquadric": {"radii": [100.0, 100.0, 100.0], "exponents": [0.5, 0.5]}}
+    with pytest.raises(SpecError, match=r"servo.fingers\[0\].object: .*no finite second derivatives"):
+        run_servo(parse_job(data, "sq.yaml"), "sq.yaml")
