@@ -28,3 +28,16 @@ def test_brackets_asked_for_contain_their_values(brackets):
     # g2 = 1 / epsilon_l1 and g1 = epsilon_l2^2, whichever brackets were asked for
     assert np.isclose(analysis.metrics["max_normal_force"], 1 / analysis.metrics["epsilon_l1"])
     assert np.isclose(analysis.metrics["max_transfer"], analysis.metrics["epsilon_l2"] ** 2)
+
+
+def test_a_singular_inner_system_is_a_failure_not_a_value(monkeypatch):
+    from graspplan.quality import analytic_center
+
+    def singular(*args, **kwargs):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr(analytic_center, "worst_wrench", singular)
+    analysis = analyse(_symmetric_grasp())
+    assert analysis.metrics["min_analytic_center"] is None
+    assert "inner solve failed" in analysis.reasons["min_analytic_center"]
+    assert analysis.metrics["fc_margin"] > 0  # the other metrics are unaffected

@@ -534,7 +534,10 @@ class MinAnalyticCenter(QualityFunction):
             )
             details = {"fc_margin": float(margin.value), "sigma_min": margin.sigma_min}
             return Evaluation(np.inf, feasible=False, reason=reason, details=details)
-        worst = worst_wrench(contacts, margin.force, -margin.wrench_multiplier)
+        try:
+            worst = worst_wrench(contacts, margin.force, -margin.wrench_multiplier)
+        except np.linalg.LinAlgError as error:  # a singular Newton system: a failed solve, never a value
+            raise SolverError(f"min_analytic_center: the analytic-centre Newton system is singular ({error})") from None
         details = {
             "worst_wrench": worst.wrench.tolist(),
             "multiplier": worst.center.multiplier.tolist(),
