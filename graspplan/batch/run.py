@@ -79,34 +79,27 @@ def run_batch(files, outdir, engine: Engine = Engine(), force: bool = False, pro
         rows: list[JobReport | None] = [None] * len(entries)
         queued: list[int] = []
         for index, entry in enumerate(entries):
-            document = None if force or entry.error else current_result(entry)
             if entry.error:
                 rows[index] = _failed(entry, entry.error, None)
-            elif document is not None:
+                _remove(entry.output)
+            elif not force and (document := current_result(entry)) is not None:
                 rows[index] = _skipped(entry, document)
             else:
                 queued.append(index)
-        for row, entry in zip(rows, entries):
-            if row is not None and row.status == FAILED:
-                _remove(entry.output)
-        state = {"finished": 0, "failed": 0}
-        skipped = sum(1 for r in rows if r is not None and r.status == SKIPPED)
-
-        def report(last=None):
-            if progress is not None:
-                progress(BatchProgress(state["finished"], state["failed"], len(queued), skipped, last))
-
-        report()
+        skipped = len(entries) - len(queued) - sum(1 for entry in entries if entry.error)
+        finished = failed = 0
+        if progress is not None:
+            progress(BatchProgress(0, 0, len(queued), skipped))
         interrupted = False
-        tasks = [_task(entries[i]) for i in queued]
-        results = run_tasks(tasks, engine)
+        results = run_tasks([_task(entries[i]) for i in queued], engine)
         try:
             for position, result in results:
                 index = queued[position]
-                rows[index] = _finish(entries[index], result)
-                state["finished"] += 1
-                state["failed"] += rows[index].status == FAILED
-                report(rows[index])
+                row = rows[index] = _finish(entries[index], result)
+                finished += 1
+                failed += row.status == FAILED
+                if progress is not None:
+                    progress(BatchProgress(finished, failed, len(queued), skipped, row))
         except KeyboardInterrupt:
             interrupted = True
         finally:
