@@ -57,6 +57,14 @@ def run_optimize(job: Job, file: str, base_dir: Path) -> Outcome:
     return Outcome(document, *best_grasp_fields(document))
 
 
+def run_fixture(job: Job, file: str, base_dir: Path) -> Outcome:
+    """A fixture layout (``fixture:`` section, docs/fixtures.md), its starts run one after another."""
+    from .fixture.run import run_fixture_job  # local: the fixture package is only needed by fixture jobs
+
+    document = run_fixture_job(job, file, base_dir, workers=1).document
+    return Outcome(document, *best_grasp_fields(document))
+
+
 def run_servo_job(job: Job, file: str, base_dir: Path) -> Outcome:
     """Contact-point servoing (``servo:`` section, ``graspplan servo``); its best quality is g3 at the
     end of the run, and it says nothing of force closure."""
@@ -75,17 +83,10 @@ SECTIONS: dict[str, str] = {
     "servo": "servo",
 }
 
-#: kind -> runner, one line per kind. For the fixture kind, once its package is on main, the runner
-#: is (checked against its branch)
-#:
-#:     def run_fixture(job, file, base_dir):
-#:         from .fixture.run import run_fixture_job
-#:         document = run_fixture_job(job, file, base_dir, workers=1).document
-#:         return Outcome(document, *best_grasp_fields(document))
-#:
-#: registered here as ``"fixture": run_fixture,``.
+#: kind -> runner, one line per kind
 RUNNERS: dict[str, Runner] = {
     "optimize": run_optimize,
+    "fixture": run_fixture,
     "servo": run_servo_job,
 }
 

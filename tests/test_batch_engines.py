@@ -99,3 +99,27 @@ def test_servo_jobs_run_through_their_runner(tmp_path):
     alone = clean(run_servo(parse_job(data, str(job)), str(job)).to_dict())
     assert document == alone
     assert row.best_quality == alone["final"]["g3"] and row.force_closure is None
+
+
+def test_fixture_jobs_run_through_their_runner(tmp_path):
+    """A ``fixture:`` job goes to ``graspplan.fixture.run.run_fixture_job``."""
+    import yaml
+
+    from fixture_helpers import block_job
+    from graspplan.fixture.run import run_fixture_job
+    from graspplan.result import clean
+    from graspplan.spec import parse_job
+
+    data = block_job(starts=2, max_iterations=20)
+    job = tmp_path / "block.yaml"
+    job.write_text(yaml.safe_dump(data, sort_keys=False))
+    [row] = run_batch([job], tmp_path / "out", Engine(workers=1)).rows
+    assert (row.kind, row.status, row.error) == ("fixture", "done", "")
+    document = json.loads((tmp_path / "out" / row.result).read_text())
+    assert document.pop(BATCH_KEY)["kind"] == "fixture"
+    alone = clean(run_fixture_job(parse_job(data, str(job)), str(job), tmp_path).document)
+    document["stats"].pop("seconds"), alone["stats"].pop("seconds")
+    assert document == alone
+    first = alone["grasps"][0]
+    assert (row.best_quality, row.force_closure) == (first["quality"]["value"], first["force_closure"])
+    assert {c["role"] for c in first["contacts"]} == {"locator", "clamp"}
