@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import pytest
@@ -19,7 +20,10 @@ from graspplan.spec import load_job
 
 @pytest.fixture(scope="module")
 def cluster():
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as running:
+    with warnings.catch_warnings():  # the scheduler's health endpoint moves off a busy port 8787: fine
+        warnings.filterwarnings("ignore", message="Port .* is already in use")
+        running = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    with running:
         yield running
 
 
