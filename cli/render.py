@@ -9,18 +9,14 @@ from typing import Optional
 import typer
 
 from graspplan.errors import SpecError
+from graspplan.spec import read_text
 
 from .common import fail, guarded
 
 
 def load_result(path: Path) -> dict:
     """Read a result file's JSON; a missing, unreadable or non-JSON file is a SpecError."""
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise SpecError(path, "", "file not found") from None
-    except OSError as error:
-        raise SpecError(path, "", f"cannot read: {error.strerror}") from None
+    text = read_text(path)
     try:
         return json.loads(text)
     except json.JSONDecodeError as error:

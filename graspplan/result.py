@@ -11,6 +11,7 @@ import json
 import math
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -63,17 +64,17 @@ def _dump(value, level: int) -> str:
     return json.dumps(value, allow_nan=False)
 
 
-def write_atomic(path, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all (temporary file in the same folder, then rename)."""
+@contextmanager
+def atomic_path(path):
+    """Yield a temporary path beside ``path``; on success it replaces ``path`` (with the usual
+    file mode, not mkstemp's 0600), on any error it is removed: the file is whole or absent."""
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=directory)
+    os.close(handle)
     try:
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp's 0600 is not what users expect
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
+        yield temporary
+        os.chmod(temporary, 0o666 & ~_umask())
         os.replace(temporary, path)
     except BaseException:
         try:
@@ -81,6 +82,15 @@ def write_atomic(path, text: str) -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def write_atomic(path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all (temporary file in the same folder, then rename)."""
+    with atomic_path(path) as temporary:
+        with open(temporary, "w") as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
 
 
 def _umask() -> int:

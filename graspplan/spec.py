@@ -211,15 +211,21 @@ def parse_job(data: Any, file: str = "<job>") -> Job:
     return job
 
 
-def load_yaml(path) -> Any:
-    """Read a YAML file with ``safe_load``; a missing or unreadable file is a SpecError."""
+def read_text(path) -> str:
+    """A file's text; a missing or unreadable file is a SpecError naming it."""
     path = Path(path)
     try:
-        text = path.read_text()
+        return path.read_text()
     except FileNotFoundError:
         raise SpecError(path, "", "file not found") from None
     except OSError as error:
         raise SpecError(path, "", f"cannot read: {error.strerror}") from None
+
+
+def load_yaml(path) -> Any:
+    """Read a YAML file with ``safe_load``; a missing or unreadable file is a SpecError."""
+    path = Path(path)
+    text = read_text(path)
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as error:
