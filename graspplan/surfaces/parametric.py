@@ -19,6 +19,8 @@ so the poles ``u = +-pi/2``, where the chart is singular, are ordinary points.
 
 from __future__ import annotations
 
+import abc
+
 import numpy as np
 
 from ..errors import SurfaceError
@@ -62,9 +64,9 @@ class StarSurface(Surface):
         """Homogeneity degree m of F."""
         return 2.0 / self.exponents[0]
 
+    @abc.abstractmethod
     def implicit(self, points):
         """``F``, ``grad F`` and ``Hess F`` at (k, 3) points: (k,), (k, 3), (k, 3, 3)."""
-        raise NotImplementedError
 
     # -- chart -------------------------------------------------------------------------------
     def chart(self, coords):
@@ -147,10 +149,6 @@ class StarSurface(Surface):
         sphere = trimesh.creation.icosphere(subdivisions=resolution)
         vertices = self.project(sphere.vertices).points
         return vertices, np.asarray(sphere.faces)
-
-    def random(self, rng: np.random.Generator, count: int) -> SurfaceSample:
-        """Uniform by area: exact for the ellipsoid family, see subclasses."""
-        raise NotImplementedError
 
 
 class Ellipsoid(StarSurface):
