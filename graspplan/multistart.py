@@ -100,27 +100,34 @@ def run_start(problem: Problem, index: int, sample: SurfaceSample, settings: Flo
 _WORKER = {}
 
 
-def _init_worker(problem, settings, record):
-    _WORKER.update(problem=problem, settings=settings, record=record)
+def _init_worker(runner, subject, settings, record):
+    _WORKER.update(runner=runner, subject=subject, settings=settings, record=record)
 
 
 def _run_chunk(chunk):
-    return [run_start(_WORKER["problem"], i, s, _WORKER["settings"], _WORKER["record"]) for i, s in chunk]
+    w = _WORKER
+    return [w["runner"](w["subject"], i, s, w["settings"], w["record"]) for i, s in chunk]
 
 
-def run_starts(problem: Problem, samples, settings: FlowSettings, record: bool = True, workers: int = 1, progress=None):
+def run_starts(
+    problem, samples, settings: FlowSettings, record: bool = True, workers: int = 1, progress=None, runner=run_start
+):
     """Run every start; ``workers > 1`` uses a local process pool. Results are in start order.
 
     Parameters
     ----------
+    problem : Problem, or what ``runner`` takes
     progress : callable, optional
         Called with the number of finished starts after each one (or each chunk).
+    runner : callable
+        ``runner(problem, index, sample, settings, record) -> StartResult`` (a module-level
+        function): :func:`run_start`, or the fixture planner's start with its own phase one.
     """
     indexed = list(enumerate(samples))
     if workers <= 1 or len(indexed) < 2:
         results = []
         for i, sample in indexed:
-            results.append(run_start(problem, i, sample, settings, record))
+            results.append(runner(problem, i, sample, settings, record))
             if progress is not None:
                 progress(len(results))
         return results
@@ -129,7 +136,8 @@ def run_starts(problem: Problem, samples, settings: FlowSettings, record: bool =
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else None
     context = multiprocessing.get_context(method)
     results = []
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker, initargs=(problem, settings, record)) as pool:
+    initargs = (runner, problem, settings, record)
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker, initargs=initargs) as pool:
         for chunk_results in pool.map(_run_chunk, chunks):
             results.extend(chunk_results)
             if progress is not None:

@@ -62,7 +62,7 @@ def run_job(
     if not chosen:
         errors = "; ".join(r.error for r in results if r.error)[:500]
         raise SolverError(f"no start of {job.name} produced a grasp ({errors or 'every value was infinite'})")
-    grasps = [_grasp(problem, rank, result, job.output.bounds) for rank, result in enumerate(chosen, start=1)]
+    grasps = [grasp_of_start(problem, rank, result, job.output.bounds) for rank, result in enumerate(chosen, start=1)]
     failed = sum(1 for r in results if not r.ok)
     stats = {
         "starts": len(results),
@@ -86,12 +86,14 @@ def _job_record(job: Job, problem: Problem) -> dict:
     return record
 
 
-def _grasp(problem: Problem, rank: int, result: StartResult, job_bounds: str) -> dict:
+def grasp_of_start(problem: Problem, rank: int, result: StartResult, brackets: str = "epsilon_l1", roles=None) -> dict:
+    """The result record of one ranked start: contacts (with ``roles`` for fixtures), every metric
+    with the brackets asked for, the certificate, and how the search got there."""
     sample = result.flow.sample
     surface = problem.surface
     coords = surface.coords_of(sample.points) if surface.has_coords else None
     contacts = problem.contacts(sample)
-    analysis = analyse(contacts, brackets=job_bounds)
+    analysis = analyse(contacts, brackets=brackets)
     evaluation = result.flow.evaluation
     search = {
         "start": result.start,
@@ -101,7 +103,7 @@ def _grasp(problem: Problem, rank: int, result: StartResult, job_bounds: str) ->
     }
     if result.phase_one is not None:
         search["phase_one_iterations"] = result.phase_one.iterations
-    records = contact_records(sample.points, sample.normals, coords, problem.template)
+    records = contact_records(sample.points, sample.normals, coords, problem.template, roles=roles)
     return grasp_record(rank, problem.quality, evaluation.value, evaluation.reason, records, analysis, search)
 
 
