@@ -92,13 +92,18 @@ def contact_forms(surface, coords, which: str = "surface") -> ContactForms:
     return chart_forms(surface, coords, which)
 
 
+def pole_error(index: int, u: float, v: float, which: str) -> SurfaceError:
+    """The SurfaceError for contact ``index`` at (u, v) on the ``which`` surface, at a pole."""
+    return SurfaceError(
+        f"contact {index} is at ({u:.6g}, {v:.6g}) on the {which}, where its (u, v) chart is singular "
+        f"(a pole u = +-pi/2); keep the contacts away from the poles"
+    )
+
+
 def _pole_error(coords, bad, which):
     i = int(np.flatnonzero(bad)[0])
     u, v = coords[i]
-    return SurfaceError(
-        f"contact {i} is at ({u:.6g}, {v:.6g}) on the {which}, where its (u, v) chart is singular "
-        f"(a pole u = +-pi/2); keep the contacts away from the poles"
-    )
+    return pole_error(i, u, v, which)
 
 
 def chart_forms(surface, coords, which: str = "surface") -> ContactForms:

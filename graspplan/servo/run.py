@@ -10,9 +10,10 @@ from ..problem import build_surface
 from ..spec import Job, job_to_dict
 from ..surfaces import Sphere, StarSurface
 from .controller import ServoSystem
+from .engine import choose_engine, integrator_of
 from .kinematics import contact_forms
 from .motion import ObjectMotion
-from .simulate import ServoResult, final_normals, initial_state, integrate
+from .simulate import ServoResult, final_normals, initial_state
 from .spec import ServoSpec, check_servo
 
 QUALITY = "simplified_analytic_center"
@@ -83,6 +84,10 @@ def run_servo(job: Job, file: str = "<job>", progress=None) -> ServoResult:
     progress : callable, optional
         Called with the fraction done, about a hundred times.
 
+    The loop is the compiled one (:mod:`graspplan.servo.compiled`) for a sphere object unless
+    ``servo.engine`` is ``reference``, and the numpy reference otherwise
+    (:func:`graspplan.servo.engine.choose_engine`); ``ServoResult.engine`` says which ran.
+
     Raises
     ------
     SpecError
@@ -105,5 +110,7 @@ def run_servo(job: Job, file: str = "<job>", progress=None) -> ServoResult:
         [f.angle for f in spec.fingers],
         force,
     )
+    engine = choose_engine(system, spec.engine, file)
+    integrate = integrator_of(engine)
     recorder = integrate(system, motion, state, spec.time_step, spec.record_every, progress, spec.integrator)
-    return ServoResult(job_to_dict(job), recorder, state, final_normals(system, state))
+    return ServoResult(job_to_dict(job), recorder, state, final_normals(system, state), engine)

@@ -193,12 +193,15 @@ class ServoResult:
     final_state : ServoState
     final_normals : (k, 3) float
         Outward object normals at the final contacts (object frame).
+    engine : str
+        The loop that ran: ``"compiled"`` or ``"reference"`` (numpy).
     """
 
     job: dict
     recorder: Recorder
     final_state: ServoState
     final_normals: np.ndarray
+    engine: str = "reference"
 
     @property
     def final_points(self) -> np.ndarray:
@@ -261,6 +264,7 @@ class ServoResult:
                 "normal": float(r.residuals[: r.size, 1].max()),
                 "frame": float(r.residuals[: r.size, 2].max()),
             },
+            "engine": self.engine,
         }
 
     def to_dict(self) -> dict:

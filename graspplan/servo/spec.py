@@ -110,7 +110,8 @@ class ForcesSpec:
 @dataclass(frozen=True, config=_CONFIG)
 class ServoSpec:
     """The ``servo:`` section. Defaults: ``time_step`` 1 ms (a 1 kHz control loop), every 10th
-    step recorded, two-step Adams-Bashforth integration, no force term."""
+    step recorded, two-step Adams-Bashforth integration, no force term; ``engine`` ``auto`` (the
+    compiled loop where it applies, the numpy reference elsewhere; ``reference`` forces numpy)."""
 
     fingertip_radius: PositiveFloat
     fingers: tuple[FingerSpec, ...]
@@ -120,6 +121,7 @@ class ServoSpec:
     record_every: PositiveInt = 10
     integrator: Literal["adams_bashforth", "heun"] = "adams_bashforth"
     forces: Optional[ForcesSpec] = None
+    engine: Literal["auto", "compiled", "reference"] = "auto"
 
 
 def check_servo(spec: ServoSpec, count: int, file: str = "<job>") -> None:
