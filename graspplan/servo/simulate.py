@@ -7,6 +7,10 @@ coordinates by Montana's forward equations. The object follows its desired traje
 poses and the contact coordinates are integrated independently, so the *contact residuals*
 (distance between the two contact points, ``|n_o + n_f|``, frame mismatch) measure the
 integration error; they are recorded and shrink like ``dt^2``.
+
+:func:`integrate` is the numpy reference loop; on a sphere object ``run_servo`` runs the same loop
+compiled (:mod:`graspplan.servo.compiled`, chosen in :mod:`graspplan.servo.engine`), which the
+tests hold to it to 1e-10.
 """
 
 from __future__ import annotations
