@@ -32,7 +32,7 @@ from .worst_direction import worst_direction
 
 WARM_RADIUS = 0.05  # warm start from the last d* when no contact moved more than 5 % of the size
 NOT_CLOSED = "not force closure: a wrench direction the grasp cannot resist exists"
-METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (Clarabel)"
+METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (compiled interior point, L1 Newton polish; Clarabel for L2)"
 BOUNDS_METHOD = "lower: inradius of the convex hull of support points (inner polytope, Qhull); upper: h(d*)"
 
 

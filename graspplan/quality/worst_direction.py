@@ -16,6 +16,15 @@ Strategy (measured in ``benchmarks/bench_epsilon.py``):
 
 The subproblem's dual gives the maximising force ``x*`` in ``FC ∩ U`` with ``d*^T G x* = r``,
 from which Danskin's theorem gives the gradient of r (see ``epsilon.py``).
+
+Two implementations of the same iteration (``COMPILED`` chooses; the tests compare them):
+
+* *compiled* (L1, LINF; :mod:`graspplan.quality.compiled`): screening, the steps (a small
+  primal-dual interior-point method to a relative gap of ``COMPILED_GAP``) and, for L1, a
+  Newton polish of the winner's optimality conditions, which gives r and x* to rounding; LINF
+  ends with reference steps;
+* *reference* (L2 always, and wherever a compiled solve or the polish fails): numpy and one
+  Clarabel SOCP per step (:func:`refine_reference`).
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ import numpy as np
 
 from ..contacts import ContactModel
 from ..errors import SolverError
+from . import compiled
 from .support import Budget, SupportFunction
 
 
@@ -78,8 +88,9 @@ def _not_closed(support: SupportFunction, d: np.ndarray) -> bool:
     return bool(np.all(support.raw(d[None, :])[0] <= 0.0))
 
 
-def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, tolerance: float = 1e-10, memory: int = 3):
-    """Tangent-plane iteration from ``d0`` until h stops decreasing (relative ``tolerance``).
+def refine_reference(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, tolerance: float = 1e-10, memory: int = 3):
+    """Tangent-plane iteration from ``d0`` until h stops decreasing (relative ``tolerance``), each
+    step an exact SOCP solved by Clarabel: the reference path (and the L2 budget's).
 
     Near a smooth or symmetric minimiser the iteration converges linearly (like inverse
     iteration), so it is accelerated by Anderson mixing of the last ``memory`` steps: the
@@ -135,6 +146,119 @@ def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, tolera
     return h, d, force, steps
 
 
+@dataclass(frozen=True, eq=False)
+class KernelData:
+    """Arrays of one support function for :mod:`graspplan.quality.compiled` (L1 / LINF)."""
+
+    plane: PlaneData
+    normal_parts: np.ndarray  # (k, 4) nu~_i, zero-padded
+    B: np.ndarray  # (k, 3, 4) B_i, zero-padded
+    rows: np.ndarray  # (k,) rows of B_i (0 FPC, 2 PCWF, 3 SFCE)
+    offsets: np.ndarray  # (k + 1,)
+    budget: int
+
+
+def kernel_data(support: SupportFunction) -> KernelData:
+    """The compiled path's arrays, built once per support function."""
+    data = support.cache.get("kernel")
+    if data is None:
+        k = support.contacts.count
+        normal_parts = np.zeros((k, 4))
+        B = np.zeros((k, 3, 4))
+        rows = np.zeros(k, dtype=np.int64)
+        for i in range(k):
+            normal_parts[i, : len(support.normal_parts[i])] = support.normal_parts[i]
+            m, c = support.B[i].shape
+            B[i, :m, :c] = support.B[i]
+            rows[i] = m
+        budget = compiled.L1 if support.budget is Budget.L1 else compiled.LINF
+        offsets = np.asarray(support.contacts.offsets, dtype=np.int64)
+        data = support.cache["kernel"] = KernelData(plane_data(support), normal_parts, B, rows, offsets, budget)
+    return data
+
+
+#: relative duality gap of the compiled tangent-plane steps; the L1 Newton polish then takes the
+#: value to rounding, and LINF ends with a reference (Clarabel) step
+COMPILED_GAP = 1e-6
+
+
+def _refine_compiled(support: SupportFunction, d0: np.ndarray, max_steps: int):
+    """The compiled tangent-plane iteration; None where it failed (then the caller uses the
+    reference path). Returns (value, direction, force, steps) like :func:`refine_reference`,
+    the force being the last step's approximate dual (see :func:`refine`)."""
+    data = kernel_data(support)
+    plane = data.plane
+    status, value, direction, force, steps = compiled.refine(
+        plane.q, plane.A, plane.b, plane.kinds, plane.sizes, support.a, support.M, plane.blocks, data.rows,
+        data.normal_parts, data.B, data.offsets, data.budget, np.asarray(d0, dtype=float), max_steps, 1e-10, 3, COMPILED_GAP,
+    )  # fmt: skip
+    if status != compiled.SOLVED:
+        return None
+    return float(value), direction, force, int(steps)
+
+
+def _newton_polish(support: SupportFunction, value, direction, force, steps):
+    """L1: Newton polish (:func:`compiled.polish`) of a compiled refinement: the value to
+    rounding and the exact maximising force; None where the polish fails its checks."""
+    if support.budget is not Budget.L1 or value <= 0:
+        return None
+    data = kernel_data(support)
+    offsets = data.offsets
+    k = support.contacts.count
+    lam = np.array([force[offsets[i] : offsets[i + 1]] @ data.normal_parts[i, : offsets[i + 1] - offsets[i]] for i in range(k)])
+    code, d, h, lam, u = compiled.polish(support.a, support.M, data.rows, direction, np.maximum(lam, 0.0))
+    if code != 1 or not h <= value * (1.0 + 1e-9):
+        return None
+    x = np.zeros(offsets[-1])
+    for i in range(k):
+        size = offsets[i + 1] - offsets[i]
+        rows = data.rows[i]
+        x[offsets[i] : offsets[i + 1]] = lam[i] * (data.normal_parts[i, :size] + data.B[i, :rows, :size].T @ u[i, :rows])
+    return float(h), d, x, steps
+
+
+def _polished(support: SupportFunction, value, direction, force, steps):
+    """The Newton polish, or (LINF, or a polish that fails) reference steps from the refined
+    direction, for the exact value and force."""
+    if value <= 0:
+        return value, direction, force, steps
+    polished = _newton_polish(support, value, direction, force, steps)
+    if polished is not None:
+        return polished
+    h, d, x, more = refine_reference(support, direction)
+    return h, d, x, steps + more
+
+
+def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, polish: bool = True):
+    """Tangent-plane iteration from ``d0`` to a local minimum of h on the sphere.
+
+    L1 and LINF run compiled (:mod:`graspplan.quality.compiled`: barrier-method steps to a
+    relative gap of ``COMPILED_GAP``, then, with ``polish``, :func:`_polished`); L2, and any
+    compiled solve that fails, take :func:`refine_reference`. Without ``polish`` the returned
+    force is only the last step's approximate dual (enough to compare seeds in a race).
+
+    Returns
+    -------
+    value, direction, force, steps
+    """
+    if support.budget is not Budget.L2 and COMPILED:
+        result = _refine_compiled(support, d0, max_steps)
+        if result is not None:
+            return _polished(support, *result) if polish else result
+    return refine_reference(support, d0, max_steps=max_steps)
+
+
+#: the compiled path is used for L1 and LINF (False: every solve takes the reference path;
+#: the tests compare both)
+COMPILED = True
+
+
+def _values(support: SupportFunction, directions: np.ndarray) -> np.ndarray:
+    if support.budget is not Budget.L2 and COMPILED:
+        return compiled.support_values(support.a, support.M, np.ascontiguousarray(directions), kernel_data(support).budget)
+    return support.values(directions)
+
+
 def worst_direction(support: SupportFunction, starts=None, refinements: int = 4, trial_steps: int = 3) -> WorstDirection:
     """Minimise h over the unit sphere: screening of seed directions, then local refinement.
 
@@ -151,7 +275,7 @@ def worst_direction(support: SupportFunction, starts=None, refinements: int = 4,
     trial_steps : int
     """
     seeds = seed_directions(support, starts)
-    values = support.values(seeds)
+    values = _values(support, seeds)
     order = np.argsort(values, kind="stable")
     if values[order[0]] <= 0 and _not_closed(support, seeds[order[0]]):
         d = seeds[order[0]]
@@ -162,18 +286,21 @@ def worst_direction(support: SupportFunction, starts=None, refinements: int = 4,
             chosen.append(index)
         if len(chosen) >= refinements:
             break
-    best = refine(support, seeds[chosen[0]])
+    best = refine(support, seeds[chosen[0]], polish=False)
     total = best[3]
     for index in chosen[1:]:
         if best[0] <= 0:
             break
-        trial = refine(support, seeds[index], max_steps=trial_steps)
+        trial = refine(support, seeds[index], max_steps=trial_steps, polish=False)
         total += trial[3]
         if trial[0] < best[0]:
-            trial = refine(support, trial[1])
+            trial = refine(support, trial[1], polish=False)
             total += trial[3]
             if trial[0] < best[0]:
                 best = trial
+    if support.budget is not Budget.L2 and COMPILED:
+        best = _polished(support, *best[:3], total)
+        total = best[3]
     value, direction, force, _ = best
     stationarity = float(np.linalg.norm(support.G @ force - value * direction))
     return WorstDirection(value, direction, force, total, stationarity)
@@ -197,7 +324,24 @@ class _PlaneProblem:
 _PLANE_RADIUS = 10.0  # |y| <= 10 on the plane d . y = 1: inactive near a minimiser (y ~ d)
 
 
-def _plane_problem(support: SupportFunction) -> _PlaneProblem:
+@dataclass(frozen=True, eq=False)
+class PlaneData:
+    """Dense conic data of the tangent-plane program (row 0, the plane's normal, set per step).
+
+    ``min q.z  s.t.  A z + s = b,  s in K`` with K listed by ``kinds`` (compiled.ZERO, NONNEG,
+    SOC) and ``sizes``; ``blocks`` holds each contact's first row (L1/LINF) or the norm cone's
+    (L2).
+    """
+
+    q: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    kinds: np.ndarray
+    sizes: np.ndarray
+    blocks: np.ndarray
+
+
+def plane_data(support: SupportFunction) -> PlaneData:
     """Build the tangent-plane SOCP.
 
     L1 / LINF: ``z = (y, t)`` or ``(y, t_1..t_k)``, cones ``|M_i y| <= t_i - a_i . y`` and t >= 0.
@@ -206,18 +350,16 @@ def _plane_problem(support: SupportFunction) -> _PlaneProblem:
     problem bounded where h vanishes on an unbounded part of the plane (no force closure); the
     step still never increases h, as ``|y| >= 1`` on the plane.
     """
-    import clarabel
-    import scipy.sparse as sparse
-
     contacts = support.contacts
     k = contacts.count
     n = support.G.shape[1]
-    rows, cones, blocks = [], [], []
+    rows, kinds, sizes, blocks = [], [], [], []
     count = [0]
 
-    def add(block, cone):
+    def add(block, kind):
         rows.append(block)
-        cones.append(cone)
+        kinds.append(kind)
+        sizes.append(len(block))
         count[0] += len(block)
 
     if support.budget is Budget.L2:
@@ -231,29 +373,29 @@ def _plane_problem(support: SupportFunction) -> _PlaneProblem:
         q[6:] = 1.0
     head = np.zeros((1, nz))
     head[0, :6] = 1.0  # placeholder for d
-    add(head, clarabel.ZeroConeT(1))
+    add(head, compiled.ZERO)
     region = np.zeros((7, nz))  # |y| <= radius: keeps the problem bounded outside force closure
     region[1:, :6] = -np.eye(6)
-    add(region, clarabel.SecondOrderConeT(7))
+    add(region, compiled.SOC)
     if support.budget is Budget.L2:
         block = np.zeros((1 + n, nz))
         block[0, -1] = -1.0
         block[1:, :6] = -support.G.T
         block[1:, 6 : 6 + n] = np.eye(n)
         blocks.append(count[0])
-        add(block, clarabel.SecondOrderConeT(1 + n))
+        add(block, compiled.SOC)
         nu = -contacts.normals
         for i, model in enumerate(contacts.models):
             j = 6 + contacts.offsets[i]
             if model is ContactModel.FPC:
                 block = np.zeros((1, nz))
                 block[0, j] = 1.0
-                add(block, clarabel.NonnegativeConeT(1))
+                add(block, compiled.NONNEG)
                 continue
             block = np.zeros((1 + len(support.B[i]), nz))
             block[0, j : j + 3] = nu[i]  # cone value -nu . v_f
             block[1:, j : j + model.size] = -support.B[i]  # dual norm of v's tangential part
-            add(block, clarabel.SecondOrderConeT(len(block)))
+            add(block, compiled.SOC)
     else:
         for i in range(k):
             m = len(support.B[i])
@@ -262,11 +404,25 @@ def _plane_problem(support: SupportFunction) -> _PlaneProblem:
             block[0, 6 + (i if ts > 1 else 0)] = -1.0
             block[1:, :6] = -support.M[i, :m]
             blocks.append(count[0])
-            add(block, clarabel.SecondOrderConeT(1 + m) if m else clarabel.NonnegativeConeT(1))
+            add(block, compiled.SOC if m else compiled.NONNEG)
         block = np.zeros((ts, nz))
         block[:, 6:] = -np.eye(ts)
-        add(block, clarabel.NonnegativeConeT(ts))
-    A = sparse.csc_matrix(np.vstack(rows))
+        add(block, compiled.NONNEG)
+    b = np.zeros(count[0])
+    b[0] = 1.0
+    b[1] = _PLANE_RADIUS
+    return PlaneData(q, np.vstack(rows), b, np.array(kinds, dtype=np.int64), np.array(sizes, dtype=np.int64), np.array(blocks, dtype=np.int64))
+
+
+def _plane_problem(support: SupportFunction) -> _PlaneProblem:
+    """The Clarabel form of :func:`plane_data`."""
+    import clarabel
+    import scipy.sparse as sparse
+
+    data = plane_data(support)
+    makers = {compiled.ZERO: clarabel.ZeroConeT, compiled.NONNEG: clarabel.NonnegativeConeT, compiled.SOC: clarabel.SecondOrderConeT}
+    cones = [makers[int(kind)](int(size)) for kind, size in zip(data.kinds, data.sizes)]
+    A = sparse.csc_matrix(data.A)
     A.sort_indices()
     positions = A.indptr[:6].copy()
     if not np.all(A.indices[positions] == 0):  # pragma: no cover - guaranteed by the dense row 0
@@ -276,10 +432,8 @@ def _plane_problem(support: SupportFunction) -> _PlaneProblem:
     settings.tol_gap_abs = 1e-10
     settings.tol_gap_rel = 1e-10
     settings.tol_feas = 1e-10
-    b = np.zeros(A.shape[0])
-    b[0] = 1.0
-    b[1] = _PLANE_RADIUS
-    return _PlaneProblem(sparse.csc_matrix((nz, nz)), q, A, b, cones, settings, positions, blocks)
+    nz = len(data.q)
+    return _PlaneProblem(sparse.csc_matrix((nz, nz)), data.q, A, data.b.copy(), cones, settings, positions, list(data.blocks))
 
 
 def tangent_plane_step(support: SupportFunction, d: np.ndarray):

@@ -1,0 +1,1004 @@
+"""Compiled kernels (numba) of the worst-direction search: a small conic interior-point solver,
+the tangent-plane iteration of :mod:`graspplan.quality.worst_direction` for the L1 and LINF
+budgets, and a Newton polish of the L1 minimiser.
+
+The conic programs here have 7 to about 20 variables; a general solver spends most of its time
+in set-up and in Python around each call, so the whole iteration runs compiled. The numpy and
+Clarabel path in ``worst_direction.py`` stays the reference, and takes over where a compiled
+solve fails: the tests compare both.
+
+Conic form (Clarabel's): ``min q.x  s.t.  A x + s = b,  s in K``, K a product of cones listed
+in order by ``kinds`` (ZERO: equations, first; NONNEG; SOC: ``s_0 >= |s_1:|``) and ``sizes``.
+
+:func:`conic_solve` is a primal-dual interior-point method with Nesterov-Todd scaling and
+Mehrotra's predictor-corrector (Vandenberghe, "The CVXOPT linear and quadratic cone program
+solvers", 2010; the SOC scaling as in ECOS, Domahidi, Chu and Boyd, 2013), started from a
+strictly feasible primal point the caller supplies and the cones' identities as duals. The
+normal equations ``A^T W^-2 A`` lose accuracy as the gap closes, so it is run to a relative gap
+of about 1e-6 (``worst_direction.COMPILED_GAP``), which the tangent-plane iteration needs
+(every step still lowers h: the step's end is feasible), and :func:`polish` then solves the
+L1 minimiser's optimality conditions by Newton's method to rounding.
+"""
+
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+ZERO, NONNEG, SOC = 0, 1, 2
+SOLVED, MAX_ITERATIONS, NUMERICAL = 0, 1, 2
+MAX_IPM = 60
+STEP_SHARE = 0.99  # share of the step to the cone boundary taken
+FEASIBILITY = 1e-8  # relative primal and dual residuals accepted
+ABSOLUTE_GAP = 1e-14  # duality gap accepted whatever the objective (optimum 0 outside force closure)
+
+L1, LINF = 1, 3  # budget codes (``Budget`` members in support.py)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _interior(v, kinds, sizes):
+    """True when v lies strictly inside the cone product."""
+    row = 0
+    for j in range(len(kinds)):
+        m = sizes[j]
+        if kinds[j] == NONNEG:
+            for r in range(row, row + m):
+                if not v[r] > 0.0:
+                    return False
+        else:
+            w = 0.0
+            for r in range(row + 1, row + m):
+                w += v[r] * v[r]
+            if not v[row] > np.sqrt(w):
+                return False
+        row += m
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _max_step(v, dv, kinds, sizes):
+    """The largest alpha with ``v + alpha dv`` in the cone product (v interior), or +inf."""
+    best = np.inf
+    row = 0
+    for j in range(len(kinds)):
+        m = sizes[j]
+        if kinds[j] == NONNEG:
+            for r in range(row, row + m):
+                if dv[r] < 0.0:
+                    best = min(best, -v[r] / dv[r])
+        else:
+            # (v0 + a d0)^2 - |v1 + a d1|^2 >= 0 with v0 + a d0 >= 0
+            d0 = dv[row]
+            qa = d0 * d0
+            qb = v[row] * d0
+            qc = v[row] * v[row]
+            for r in range(row + 1, row + m):
+                qa -= dv[r] * dv[r]
+                qb -= v[r] * dv[r]
+                qc -= v[r] * v[r]
+            qb *= 2.0
+            if d0 < 0.0:
+                best = min(best, -v[row] / d0)
+            if qa == 0.0:
+                if qb < 0.0:
+                    best = min(best, -qc / qb)
+            else:
+                disc = qb * qb - 4.0 * qa * qc
+                if disc >= 0.0:
+                    root = np.sqrt(disc)
+                    # stable roots of qa t^2 + qb t + qc (qc > 0)
+                    t = -0.5 * (qb + root) if qb >= 0.0 else -0.5 * (qb - root)
+                    for candidate in (t / qa, qc / t if t != 0.0 else np.inf):
+                        if candidate > 0.0:
+                            best = min(best, candidate)
+        row += m
+    return best
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _scaling(s, z, kinds, sizes, inverse_square, lam, w_bar, eta):
+    """Nesterov-Todd scaling of each cone at (s, z): ``lambda = W z = W^-1 s`` (in lam) and
+    ``W^-2`` (block diagonal, in inverse_square); SOC blocks keep w-bar and eta for W."""
+    inverse_square[:, :] = 0.0
+    row = 0
+    for j in range(len(kinds)):
+        m = sizes[j]
+        if kinds[j] == NONNEG:
+            for r in range(row, row + m):
+                inverse_square[r, r] = z[r] / s[r]
+                lam[r] = np.sqrt(s[r] * z[r])
+        else:
+            ss = s[row] * s[row]
+            zz = z[row] * z[row]
+            for r in range(row + 1, row + m):
+                ss -= s[r] * s[r]
+                zz -= z[r] * z[r]
+            ns = np.sqrt(ss)
+            nz = np.sqrt(zz)
+            dot = 0.0  # s-bar . z-bar
+            for r in range(row, row + m):
+                dot += s[r] * z[r]
+            dot /= ns * nz
+            gamma = np.sqrt(0.5 * (1.0 + dot))
+            w_bar[row] = (s[row] / ns + z[row] / nz) / (2.0 * gamma)
+            for r in range(row + 1, row + m):
+                w_bar[r] = (s[r] / ns - z[r] / nz) / (2.0 * gamma)
+            # W = e [[w0, w1^T], [w1, I + w1 w1^T / (1 + w0)]] (Domahidi et al., ECOS, 2013) is
+            # e (2 v v^T - J) with v = (sqrt((1 + w0) / 2), w1 / sqrt(2 (1 + w0))): keep v
+            w0 = w_bar[row]
+            head = np.sqrt(0.5 * (1.0 + w0))
+            for r in range(row + 1, row + m):
+                w_bar[r] /= 2.0 * head
+            w_bar[row] = head
+            e = np.sqrt(ns / nz)
+            eta[j] = e
+            # W = e (2 w w^T - J); W^-1 = (1/e) (2 J w w^T J - J); W^-2 = (1/e^2)(2 Jw (Jw)^T - J)^2
+            # (2 Jw (Jw)^T - J)^2 = 4 Jw (w^T J J w) (Jw)^T - 2 Jw w^T - 2 w (Jw)^T + I
+            #                    = 4 (w.w) Jw (Jw)^T - 2 (Jw w^T + w (Jw)^T) + I   (J J = I)
+            ww = 0.0
+            for r in range(row, row + m):
+                ww += w_bar[r] * w_bar[r]
+            for a in range(m):
+                jwa = w_bar[row + a] if a == 0 else -w_bar[row + a]
+                for c in range(m):
+                    jwc = w_bar[row + c] if c == 0 else -w_bar[row + c]
+                    value = 4.0 * ww * jwa * jwc - 2.0 * (jwa * w_bar[row + c] + w_bar[row + a] * jwc)
+                    if a == c:
+                        value += 1.0
+                    inverse_square[row + a, row + c] = value / (e * e)
+            # lambda = W z = e (2 w (w . z) - J z)
+            wz = 0.0
+            for r in range(row, row + m):
+                wz += w_bar[r] * z[r]
+            lam[row] = e * (2.0 * w_bar[row] * wz - z[row])
+            for r in range(row + 1, row + m):
+                lam[r] = e * (2.0 * w_bar[r] * wz + z[r])
+        row += m
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _apply_w(v, kinds, sizes, w_bar, eta, s_nonneg, z_nonneg, out, inverse):
+    """``out = W v`` (or ``W^-1 v`` with inverse) blockwise."""
+    row = 0
+    for j in range(len(kinds)):
+        m = sizes[j]
+        if kinds[j] == NONNEG:
+            for r in range(row, row + m):
+                scale = np.sqrt(s_nonneg[r] / z_nonneg[r])
+                out[r] = v[r] / scale if inverse else v[r] * scale
+        else:
+            e = eta[j]
+            if not inverse:  # W v = e (2 w (w . v) - J v)
+                wv = 0.0
+                for r in range(row, row + m):
+                    wv += w_bar[r] * v[r]
+                out[row] = e * (2.0 * w_bar[row] * wv - v[row])
+                for r in range(row + 1, row + m):
+                    out[r] = e * (2.0 * w_bar[r] * wv + v[r])
+            else:  # W^-1 v = (1/e) (2 Jw ((Jw) . v) - J v)
+                jwv = w_bar[row] * v[row]
+                for r in range(row + 1, row + m):
+                    jwv -= w_bar[r] * v[r]
+                out[row] = (2.0 * w_bar[row] * jwv - v[row]) / e
+                for r in range(row + 1, row + m):
+                    out[r] = (-2.0 * w_bar[r] * jwv + v[r]) / e
+        row += m
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _jordan_divide(lam, r, kinds, sizes, out):
+    """``out = lam \\ r`` (solve ``lam o out = r`` in the Jordan algebra of each cone)."""
+    row = 0
+    for j in range(len(kinds)):
+        m = sizes[j]
+        if kinds[j] == NONNEG:
+            for i in range(row, row + m):
+                out[i] = r[i] / lam[i]
+        else:
+            l0 = lam[row]
+            det = l0 * l0
+            dot = 0.0
+            for i in range(row + 1, row + m):
+                det -= lam[i] * lam[i]
+                dot += lam[i] * r[i]
+            x0 = (l0 * r[row] - dot) / det
+            out[row] = x0
+            for i in range(row + 1, row + m):
+                out[i] = (r[i] - x0 * lam[i]) / l0
+        row += m
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _jordan_product(u, v, kinds, sizes, out):
+    """``out = u o v`` per cone (NONNEG: elementwise; SOC: ``(u . v, u0 v1 + v0 u1)``)."""
+    row = 0
+    for j in range(len(kinds)):
+        m = sizes[j]
+        if kinds[j] == NONNEG:
+            for i in range(row, row + m):
+                out[i] = u[i] * v[i]
+        else:
+            dot = 0.0
+            for i in range(row, row + m):
+                dot += u[i] * v[i]
+            out[row] = dot
+            for i in range(row + 1, row + m):
+                out[i] = u[row] * v[i] + v[row] * u[i]
+        row += m
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _lu(M, pivots):
+    """LU factorisation with partial pivoting in place; False if singular."""
+    size = M.shape[0]
+    for col in range(size):
+        pivot = col
+        best = abs(M[col, col])
+        for r in range(col + 1, size):
+            if abs(M[r, col]) > best:
+                best = abs(M[r, col])
+                pivot = r
+        pivots[col] = pivot
+        if not best > 0.0:
+            return False
+        if pivot != col:
+            for c in range(size):
+                M[col, c], M[pivot, c] = M[pivot, c], M[col, c]
+        for r in range(col + 1, size):
+            M[r, col] /= M[col, col]
+            factor = M[r, col]
+            if factor != 0.0:
+                for c in range(col + 1, size):
+                    M[r, c] -= factor * M[col, c]
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _lu_solve(M, pivots, rhs):
+    """Solve with the factors of :func:`_lu`; the solution overwrites rhs."""
+    size = M.shape[0]
+    for col in range(size):  # the row interchanges, in order (they moved whole rows of L too)
+        p = pivots[col]
+        if p != col:
+            rhs[col], rhs[p] = rhs[p], rhs[col]
+    for col in range(size):
+        for r in range(col + 1, size):
+            rhs[r] -= M[r, col] * rhs[col]
+    for col in range(size - 1, -1, -1):
+        total = rhs[col]
+        for c in range(col + 1, size):
+            total -= M[col, c] * rhs[c]
+        rhs[col] = total / M[col, col]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _block_product(blocks, kinds, sizes, v, out):
+    """``out = blocks v`` for a block-diagonal matrix stored densely (blocks of the cones)."""
+    row = 0
+    for j in range(len(kinds)):
+        m = sizes[j]
+        if kinds[j] == NONNEG:
+            for r in range(row, row + m):
+                out[r] = blocks[r, r] * v[r]
+        else:
+            for r in range(row, row + m):
+                total = 0.0
+                for t in range(row, row + m):
+                    total += blocks[r, t] * v[t]
+                out[r] = total
+        row += m
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _normal_matrix(K, blocks, kinds, sizes, H, scratch):
+    """``H = K^T blocks K`` (n x n) for block-diagonal blocks; scratch is (rows, n)."""
+    n = K.shape[1]
+    row = 0
+    for j in range(len(kinds)):
+        m = sizes[j]
+        for r in range(row, row + m):
+            for c in range(n):
+                if kinds[j] == NONNEG:
+                    scratch[r, c] = blocks[r, r] * K[r, c]
+                else:
+                    total = 0.0
+                    for t in range(row, row + m):
+                        total += blocks[r, t] * K[t, c]
+                    scratch[r, c] = total
+        row += m
+    for c in range(n):
+        for f in range(c, n):
+            total = 0.0
+            for r in range(K.shape[0]):
+                total += K[r, c] * scratch[r, f]
+            H[c, f] = total
+            H[f, c] = total
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _search_direction(K, E, rows_k, n, equations, kinds, sizes, system, pivots, inverse_square, lam, w_bar, eta, s, z,
+                      r_dual, r_eq, r_primal, r_comp, dx, dy, dz, ds, work, work2):
+    """Newton direction of the scaled KKT system for the complementarity right side r_comp.
+
+    ``lam o (W dz + W^-1 ds) = r_comp`` gives ``ds = W (lam \\ r_comp) - W^2 dz``; with
+    ``A dx + ds = -r_primal`` that is ``dz = W^-2 (A dx + r_primal + W (lam \\ r_comp))``, and the
+    dual equation becomes ``A^T W^-2 A dx + E^T dy = -r_dual - A^T W^-2 (r_primal + W (lam \\ r_comp))``.
+    """
+    _jordan_divide(lam, r_comp, kinds, sizes, work)
+    _apply_w(work, kinds, sizes, w_bar, eta, s, z, work2, False)  # W (lam \ r_comp)
+    for r in range(rows_k):
+        work[r] = r_primal[r] + work2[r]
+    # rhs
+    rhs = np.zeros(n + equations)
+    _block_product(inverse_square, kinds, sizes, work, work2)
+    for c in range(n):
+        total = -r_dual[c]
+        for r in range(rows_k):
+            total -= K[r, c] * work2[r]
+        rhs[c] = total
+    for e in range(equations):
+        rhs[n + e] = -r_eq[e]
+    _lu_solve(system, pivots, rhs)
+    for c in range(n):
+        dx[c] = rhs[c]
+    for e in range(equations):
+        dy[e] = rhs[n + e]
+    # dz = W^-2 (K dx + work); ds = W (lam \ r_comp) - W^2 dz = work2 - (K dx + work) + ...
+    for r in range(rows_k):
+        total = work[r]
+        for c in range(n):
+            total += K[r, c] * dx[c]
+        ds[r] = total  # K dx + r_primal + W (lam \ r_comp)
+    _block_product(inverse_square, kinds, sizes, ds, dz)
+    # ds = -r_primal - K dx
+    for r in range(rows_k):
+        total = -r_primal[r]
+        for c in range(n):
+            total -= K[r, c] * dx[c]
+        ds[r] = total
+
+
+@numba.njit(cache=True, error_model="numpy")
+def conic_solve(q, A, b, kinds, sizes, x0, tol):
+    """Solve the conic program by a primal-dual interior-point method (Mehrotra
+    predictor-corrector, Nesterov-Todd scaling; Vandenberghe, "The CVXOPT linear and quadratic
+    cone program solvers", 2010), from ``x0``, whose slack ``b - A x0`` must lie inside K
+    (the builders supply one) and which satisfies the equations.
+
+    Returns
+    -------
+    status : int
+        SOLVED, MAX_ITERATIONS or NUMERICAL.
+    x : (n,) float
+    z : (rows,) float
+        Dual variables (Clarabel's sign convention: ``q + A^T z = 0``, equations included).
+    iterations : int
+    """
+    rows, n = A.shape
+    x = x0.copy()
+    z_out = np.zeros(rows)
+    equations = 0
+    leading = 0  # the equations are the leading cones (the builders put them first)
+    degree = 0.0
+    for j in range(len(kinds)):
+        if kinds[j] == ZERO:
+            if leading != j:
+                return NUMERICAL, x, z_out, 0
+            equations += sizes[j]
+            leading += 1
+        elif kinds[j] == NONNEG:
+            degree += sizes[j]
+        else:
+            degree += 1.0
+    E = A[:equations]
+    K = A[equations:]
+    cone_kinds = kinds[leading:]
+    cone_sizes = sizes[leading:]
+    bK = b[equations:]
+    bE = b[:equations]
+    rows_k = rows - equations
+    s = bK - K @ x
+    if not _interior(s, cone_kinds, cone_sizes):
+        return NUMERICAL, x, z_out, 0
+    # dual start: the cones' identities, scaled to the primal slack
+    z = np.zeros(rows_k)
+    scale = 0.0
+    for r in range(rows_k):
+        scale = max(scale, abs(s[r]))
+    row = 0
+    for j in range(len(cone_kinds)):
+        m = cone_sizes[j]
+        if cone_kinds[j] == NONNEG:
+            for r in range(row, row + m):
+                z[r] = 1.0
+        else:
+            z[row] = 1.0
+        row += m
+    y = np.zeros(equations)
+    inverse_square = np.zeros((rows_k, rows_k))
+    lam = np.zeros(rows_k)
+    w_bar = np.zeros(rows_k)
+    eta = np.ones(len(cone_kinds))
+    size = n + equations
+    system = np.zeros((size, size))
+    H = np.zeros((n, n))
+    scratch = np.zeros((rows_k, n))
+    pivots = np.zeros(size, dtype=np.int64)
+    r_dual = np.zeros(n)
+    r_eq = np.zeros(equations)
+    r_primal = np.zeros(rows_k)
+    r_comp = np.zeros(rows_k)
+    dx = np.zeros(n)
+    dy = np.zeros(equations)
+    dz = np.zeros(rows_k)
+    ds = np.zeros(rows_k)
+    dx2 = np.zeros(n)
+    dy2 = np.zeros(equations)
+    dz2 = np.zeros(rows_k)
+    ds2 = np.zeros(rows_k)
+    work = np.zeros(rows_k)
+    work2 = np.zeros(rows_k)
+    scaled_ds = np.zeros(rows_k)
+    scaled_dz = np.zeros(rows_k)
+    product = np.zeros(rows_k)
+    norm_q = np.sqrt(q @ q)
+    norm_b = 0.0
+    for r in range(rows):
+        norm_b = max(norm_b, abs(b[r]))
+    for iteration in range(MAX_IPM):
+        # residuals
+        for c in range(n):
+            total = q[c]
+            for e in range(equations):
+                total += E[e, c] * y[e]
+            for r in range(rows_k):
+                total += K[r, c] * z[r]
+            r_dual[c] = total
+        for e in range(equations):
+            total = -bE[e]
+            for c in range(n):
+                total += E[e, c] * x[c]
+            r_eq[e] = total
+        for r in range(rows_k):
+            total = s[r] - bK[r]
+            for c in range(n):
+                total += K[r, c] * x[c]
+            r_primal[r] = total
+        gap = s @ z
+        primal = q @ x
+        dual_residual = np.sqrt(r_dual @ r_dual)
+        primal_residual = max(np.sqrt(r_primal @ r_primal), np.sqrt(r_eq @ r_eq) if equations > 0 else 0.0)
+        if (
+            gap <= tol * abs(primal) + ABSOLUTE_GAP
+            and dual_residual <= FEASIBILITY * (1.0 + norm_q)
+            and primal_residual <= FEASIBILITY * (1.0 + norm_b)
+        ):
+            z_out[equations:] = z
+            z_out[:equations] = y
+            return SOLVED, x, z_out, iteration
+        mu = gap / degree
+        _scaling(s, z, cone_kinds, cone_sizes, inverse_square, lam, w_bar, eta)
+        # H = K^T W^-2 K
+        _normal_matrix(K, inverse_square, cone_kinds, cone_sizes, H, scratch)
+        for c in range(n):
+            for f in range(n):
+                system[c, f] = H[c, f]
+            for e in range(equations):
+                system[c, n + e] = E[e, c]
+                system[n + e, c] = E[e, c]
+        for e in range(equations):
+            for f in range(equations):
+                system[n + e, n + f] = 0.0
+        if not _lu(system, pivots):
+            return NUMERICAL, x, z_out, iteration
+        # affine (predictor) direction: r_comp = -lam o lam
+        _jordan_product(lam, lam, cone_kinds, cone_sizes, r_comp)
+        for r in range(rows_k):
+            r_comp[r] = -r_comp[r]
+        _search_direction(K, E, rows_k, n, equations, cone_kinds, cone_sizes, system, pivots, inverse_square, lam, w_bar,
+                          eta, s, z, r_dual, r_eq, r_primal, r_comp, dx, dy, dz, ds, work, work2)
+        alpha = min(1.0, _max_step(s, ds, cone_kinds, cone_sizes), _max_step(z, dz, cone_kinds, cone_sizes))
+        affine_gap = 0.0
+        for r in range(rows_k):
+            affine_gap += (s[r] + alpha * ds[r]) * (z[r] + alpha * dz[r])
+        sigma = max(0.0, min(1.0, affine_gap / gap)) ** 3
+        # combined direction: r_comp = -lam o lam + sigma mu e - (W^-1 ds_a) o (W dz_a)
+        _apply_w(ds, cone_kinds, cone_sizes, w_bar, eta, s, z, scaled_ds, True)
+        _apply_w(dz, cone_kinds, cone_sizes, w_bar, eta, s, z, scaled_dz, False)
+        _jordan_product(scaled_ds, scaled_dz, cone_kinds, cone_sizes, product)
+        _jordan_product(lam, lam, cone_kinds, cone_sizes, r_comp)
+        row = 0
+        for j in range(len(cone_kinds)):
+            m = cone_sizes[j]
+            for r in range(row, row + m):
+                r_comp[r] = -r_comp[r] - product[r]
+                if cone_kinds[j] == NONNEG or r == row:
+                    r_comp[r] += sigma * mu
+            row += m
+        _search_direction(K, E, rows_k, n, equations, cone_kinds, cone_sizes, system, pivots, inverse_square, lam, w_bar,
+                          eta, s, z, r_dual, r_eq, r_primal, r_comp, dx2, dy2, dz2, ds2, work, work2)
+        alpha = min(1.0, STEP_SHARE * min(_max_step(s, ds2, cone_kinds, cone_sizes), _max_step(z, dz2, cone_kinds, cone_sizes)))
+        for _ in range(30):  # rounding can put the step's end just outside: shorten it
+            for r in range(rows_k):
+                work[r] = s[r] + alpha * ds2[r]
+                work2[r] = z[r] + alpha * dz2[r]
+            if _interior(work, cone_kinds, cone_sizes) and _interior(work2, cone_kinds, cone_sizes):
+                break
+            alpha *= 0.5
+        else:
+            return NUMERICAL, x, z_out, iteration
+        for c in range(n):
+            x[c] += alpha * dx2[c]
+        for e in range(equations):
+            y[e] += alpha * dy2[e]
+        for r in range(rows_k):
+            s[r] = work[r]
+            z[r] = work2[r]
+    return MAX_ITERATIONS, x, z_out, MAX_IPM
+
+
+# -- the tangent-plane iteration for L1 / LINF ---------------------------------------------------
+@numba.njit(cache=True, error_model="numpy")
+def raw_values(a, M, d):
+    """``raw_i(d) = a_i . d + |M_i d|`` (k,) for one direction."""
+    k = a.shape[0]
+    out = np.empty(k)
+    for i in range(k):
+        value = 0.0
+        for c in range(6):
+            value += a[i, c] * d[c]
+        norm = 0.0
+        for r in range(M.shape[1]):
+            t = 0.0
+            for c in range(6):
+                t += M[i, r, c] * d[c]
+            norm += t * t
+        out[i] = value + np.sqrt(norm)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def support_value(a, M, d, budget):
+    """h(d) for the L1 (max of the slice supports) or LINF (their sum) budget."""
+    raw = raw_values(a, M, d)
+    if budget == L1:
+        best = 0.0
+        for value in raw:
+            best = max(best, value)
+        return best
+    total = 0.0
+    for value in raw:
+        total += max(value, 0.0)
+    return total
+
+
+@numba.njit(cache=True, error_model="numpy")
+def support_values(a, M, D, budget):
+    """h for a batch (m, 6) of directions."""
+    out = np.empty(D.shape[0])
+    for j in range(D.shape[0]):
+        out[j] = support_value(a, M, D[j], budget)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def plane_start(a, M, d, slack_count, x0):
+    """Strictly feasible start of the tangent-plane program at d: y = d, each t above the slices."""
+    raw = raw_values(a, M, d)
+    scale = 0.0
+    for i in range(a.shape[0]):
+        scale = max(scale, np.sqrt(a[i] @ a[i]))
+    x0[:6] = d
+    if slack_count == 1:
+        best = 0.0
+        for value in raw:
+            best = max(best, value)
+        x0[6] = best + 0.1 * scale + 1e-12
+    else:
+        for i in range(a.shape[0]):
+            x0[6 + i] = max(raw[i], 0.0) + 0.1 * scale + 1e-12
+
+
+@numba.njit(cache=True, error_model="numpy")
+def plane_step(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offsets, d, tol):
+    """One tangent-plane step ``argmin { h(y) : d . y = 1 }`` normalised, and the dual force.
+
+    Returns status, direction (6,), force (n,), newton steps.
+    """
+    A[0, :6] = d
+    x0 = np.zeros(A.shape[1])
+    plane_start(a, M, d, A.shape[1] - 6, x0)
+    status, x, z, newton = conic_solve(q, A, b, kinds, sizes, x0, tol)
+    force = np.zeros(offsets[-1])
+    y = x[:6].copy()
+    norm = np.sqrt(y @ y)
+    if status != SOLVED or not norm > 0:
+        return NUMERICAL if status == SOLVED else status, d.copy(), force, newton
+    for i in range(a.shape[0]):
+        row = blocks[i]
+        size = offsets[i + 1] - offsets[i]
+        for c in range(size):
+            value = z[row] * normal_parts[i, c]
+            for r in range(rows[i]):
+                value -= B[i, r, c] * z[row + 1 + r]
+            force[offsets[i] + c] = value
+    return SOLVED, y / norm, force, newton
+
+
+@numba.njit(cache=True, error_model="numpy")
+def refine(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offsets, budget, d0, max_steps, tolerance, memory, tol):
+    """The tangent-plane iteration with Anderson mixing (see ``worst_direction.refine``).
+
+    Returns status, value, direction, force, steps.
+    """
+    d = d0 / np.sqrt(d0 @ d0)
+    h = support_value(a, M, d, budget)
+    n = offsets[-1]
+    force = np.zeros(n)
+    have_force = False
+    steps = 0
+    images = np.zeros((memory, 6))
+    residuals = np.zeros((memory, 6))
+    stored = 0
+    while steps < max_steps and h > 0:
+        status, image, image_force, _ = plane_step(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offsets, d, tol)
+        if status != SOLVED:
+            return status, h, d, force, steps
+        steps += 1
+        image_value = support_value(a, M, image, budget)
+        if not image_value < h:
+            force = image_force
+            have_force = True
+            break
+        start_value = h
+        if stored == memory:
+            for j in range(memory - 1):
+                images[j] = images[j + 1]
+                residuals[j] = residuals[j + 1]
+            stored -= 1
+        images[stored] = image
+        residuals[stored] = image - d
+        stored += 1
+        d, h, force = image, image_value, image_force
+        have_force = True
+        if stored > 1:
+            R = residuals[:stored]
+            gram = R @ R.T
+            trace = 0.0
+            for j in range(stored):
+                trace += gram[j, j]
+            for j in range(stored):
+                gram[j, j] += 1e-14 * trace
+            weights = np.linalg.solve(gram, np.ones(stored))
+            total = weights.sum()
+            if total != 0.0 and np.all(np.isfinite(weights)):
+                weights /= total
+                mixed = weights @ images[:stored]
+                norm = np.sqrt(mixed @ mixed)
+                if norm > 0:
+                    mixed /= norm
+                    mixed_value = support_value(a, M, mixed, budget)
+                    if mixed_value < h:
+                        d, h = mixed, mixed_value
+                        have_force = False
+        if start_value - h <= tolerance * h:
+            break
+    raw = raw_values(a, M, d)
+    closed = False
+    for value in raw:
+        if value > 0.0:
+            closed = True
+    if h <= 0 or not closed:
+        return SOLVED, 0.0, d, np.zeros(n), steps
+    if not have_force:
+        status, image, force, _ = plane_step(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offsets, d, tol)
+        if status != SOLVED:
+            return status, h, d, force, steps
+        steps += 1
+        image_value = support_value(a, M, image, budget)
+        if image_value < h:
+            d, h = image, image_value
+    return SOLVED, h, d, force, steps
+
+
+# -- Newton polish of an L1 worst direction on its active structure ----------------------------
+POLISH_ACTIVE = 1e-5  # raw_i >= h (1 - POLISH_ACTIVE): contact i is active
+POLISH_APEX = 1e-4  # |M_i d| <= POLISH_APEX |M_i|: contact i sits at its cone's apex
+POLISH_STEPS = 30
+POLISH_RADIUS = 1e-3  # the polished direction stays this close to the refined one
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _polish_residual(a, M, rows, active, apex, X, F):
+    """Residual of the stationarity system on a fixed structure (see :func:`polish`)."""
+    d = X[:6]
+    h = X[6]
+    count = 0
+    for i in range(len(active)):
+        if active[i]:
+            count += 1
+    lam_at = 7
+    v_at = 7 + count
+    for c in range(6):
+        F[c] = -h * d[c]
+    position = 0
+    vpos = v_at
+    e = 6
+    for i in range(len(active)):
+        if not active[i]:
+            continue
+        lam = X[lam_at + position]
+        position += 1
+        md = np.zeros(3)
+        rho = 0.0
+        for r in range(rows[i]):
+            for c in range(6):
+                md[r] += M[i, r, c] * d[c]
+            rho += md[r] * md[r]
+        rho = np.sqrt(rho)
+        ad = 0.0
+        for c in range(6):
+            ad += a[i, c] * d[c]
+            F[c] += lam * a[i, c]
+        if apex[i]:
+            for r in range(rows[i]):
+                v = X[vpos + r]
+                for c in range(6):
+                    F[c] += M[i, r, c] * v
+            vpos += rows[i]
+            F[e] = ad - h
+            e += 1
+            for r in range(rows[i]):
+                F[e] = md[r]
+                e += 1
+        else:
+            if rows[i] > 0:
+                for r in range(rows[i]):
+                    for c in range(6):
+                        F[c] += lam * M[i, r, c] * md[r] / rho
+            F[e] = ad + rho - h
+            e += 1
+    total = -1.0  # sum lam_i = 1 (with the rest it implies |d| = 1 and excludes lam = 0, h = 0)
+    for j in range(count):
+        total += X[lam_at + j]
+    F[e] = total
+    return e + 1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _polish_jacobian(a, M, rows, active, apex, X, J):
+    """Jacobian of :func:`_polish_residual` in X = (d, h, lambda_active, v_apex)."""
+    J[:, :] = 0.0
+    d = X[:6]
+    h = X[6]
+    count = 0
+    for i in range(len(active)):
+        if active[i]:
+            count += 1
+    lam_at = 7
+    for c in range(6):
+        J[c, c] = -h
+        J[c, 6] = -d[c]
+    position = 0
+    vpos = 7 + count
+    e = 6
+    for i in range(len(active)):
+        if not active[i]:
+            continue
+        column = lam_at + position
+        lam = X[column]
+        position += 1
+        m = rows[i]
+        md = np.zeros(3)
+        rho = 0.0
+        for r in range(m):
+            for c in range(6):
+                md[r] += M[i, r, c] * d[c]
+            rho += md[r] * md[r]
+        rho = np.sqrt(rho)
+        if apex[i]:
+            for c in range(6):
+                J[c, column] = a[i, c]
+                J[e, c] = a[i, c]
+            J[e, 6] = -1.0
+            e += 1
+            for r in range(m):
+                for c in range(6):
+                    J[c, vpos + r] = M[i, r, c]
+                    J[e, c] = M[i, r, c]
+                e += 1
+            vpos += m
+        else:
+            gradient = np.zeros(6)  # a_i + M_i^T n
+            for c in range(6):
+                gradient[c] = a[i, c]
+            if m > 0:
+                n = md / rho
+                for r in range(m):
+                    for c in range(6):
+                        gradient[c] += M[i, r, c] * n[r]
+                # lam M^T (I - n n^T) M / rho
+                P = np.eye(3)
+                for r in range(m):
+                    for s in range(m):
+                        P[r, s] -= n[r] * n[s]
+                for c in range(6):
+                    for f in range(6):
+                        total = 0.0
+                        for r in range(m):
+                            for s in range(m):
+                                total += M[i, r, c] * P[r, s] * M[i, s, f]
+                        J[c, f] += lam * total / rho
+            for c in range(6):
+                J[c, column] = gradient[c]
+                J[e, c] = gradient[c]
+            J[e, 6] = -1.0
+            e += 1
+    for j in range(count):
+        J[e, lam_at + j] = 1.0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _polish_structure(a, M, rows, active, apex, d0, h0, forces_lam):
+    """Newton's method on one structure; returns (converged, X)."""
+    k = a.shape[0]
+    count = 0
+    apex_rows = 0
+    for i in range(k):
+        if active[i]:
+            count += 1
+            if apex[i]:
+                apex_rows += rows[i]
+    size = 7 + count + apex_rows
+    X = np.zeros(size)
+    X[:6] = d0
+    X[6] = h0
+    position = 0
+    for i in range(k):
+        if active[i]:
+            X[7 + position] = forces_lam[i]
+            position += 1
+    # v_i = lam_i u_i: start at 0 (the apex multipliers are determined linearly by Newton)
+    F = np.zeros(size)
+    J = np.zeros((size, size))
+    scale = 0.0
+    for i in range(k):
+        scale = max(scale, np.sqrt(a[i] @ a[i]))
+    for _ in range(POLISH_STEPS):
+        equations = _polish_residual(a, M, rows, active, apex, X, F)
+        if equations != size:
+            return False, X
+        norm = np.sqrt(F @ F)
+        if norm <= 1e-14 * max(scale, 1.0):
+            return True, X
+        _polish_jacobian(a, M, rows, active, apex, X, J)
+        rhs = -F.copy()
+        pivots = np.zeros(size, dtype=np.int64)
+        if not _lu(J, pivots):
+            return False, X
+        _lu_solve(J, pivots, rhs)
+        if not np.all(np.isfinite(rhs)):
+            return False, X
+        X = X + rhs
+        # keep rho > 0 for the smooth contacts
+    equations = _polish_residual(a, M, rows, active, apex, X, F)
+    return np.sqrt(F @ F) <= 1e-12 * max(scale, 1.0), X
+
+
+@numba.njit(cache=True, error_model="numpy")
+def polish(a, M, rows, d, lam):
+    """Newton polish of an approximate L1 worst direction d on its active structure.
+
+    Unknowns: d (unit), h, the multipliers lam_i >= 0 of the active contacts and, for contacts
+    at their cone's apex (``M_i d = 0``), ``v_i = lam_i u_i`` with ``|u_i| <= 1``. Equations:
+    ``sum lam_i g_i = h d`` (g_i = ``a_i + M_i^T M_i d / |M_i d|``, or ``a_i + M_i^T u_i`` at an
+    apex), ``raw_i(d) = h`` on the active contacts, ``M_i d = 0`` at an apex, ``sum lam_i = 1``
+    (``|d| = 1`` follows: dot the first equation with d). The structure comes from d (and the approximate multipliers
+    lam); a contact whose multiplier turns negative is dropped, an apex contact whose ``|u_i|``
+    exceeds 1 is made smooth, and the result is accepted only if the closed-form h at the new d
+    equals its h (no inactive contact above it).
+
+    Returns
+    -------
+    ok : bool
+    d : (6,) float
+    h : float
+    lam : (k,) float
+    u : (k, 3) float
+        ``u_i`` of the maximising slice force ``x_i = lam_i (nu~_i + B_i^T u_i)``.
+    """
+    k = a.shape[0]
+    raw = raw_values(a, M, d)
+    h = 0.0
+    for value in raw:
+        h = max(h, value)
+    out_lam = np.zeros(k)
+    out_u = np.zeros((k, 3))
+    if not h > 0:
+        return 0, d, h, out_lam, out_u
+    active = np.zeros(k, dtype=np.bool_)
+    apex = np.zeros(k, dtype=np.bool_)
+    for i in range(k):
+        active[i] = raw[i] >= h * (1.0 - POLISH_ACTIVE)
+        if active[i] and rows[i] > 0:
+            md = 0.0
+            size = 0.0
+            for r in range(rows[i]):
+                t = 0.0
+                for c in range(6):
+                    t += M[i, r, c] * d[c]
+                    size += M[i, r, c] * M[i, r, c]
+                md += t * t
+            apex[i] = np.sqrt(md) <= POLISH_APEX * np.sqrt(size)
+    for _ in range(2 * k + 2):  # structure changes
+        converged, X = _polish_structure(a, M, rows, active, apex, d, h, lam)
+        if not converged:
+            return -1, d, h, out_lam, out_u
+        changed = False
+        position = 0
+        count = 0
+        for i in range(k):
+            if active[i]:
+                count += 1
+        vpos = 7 + count
+        worst = 0.0
+        worst_index = -1
+        for i in range(k):
+            if not active[i]:
+                continue
+            value = X[7 + position]
+            position += 1
+            if value < -1e-12:
+                if value < worst:
+                    worst = value
+                    worst_index = i
+            if apex[i]:
+                v2 = 0.0
+                for r in range(rows[i]):
+                    v2 += X[vpos + r] * X[vpos + r]
+                vpos += rows[i]
+                if np.sqrt(v2) > max(value, 0.0) * (1.0 + 1e-9) + 1e-14:
+                    apex[i] = False
+                    changed = True
+        if worst_index >= 0:
+            active[worst_index] = False
+            apex[worst_index] = False
+            changed = True
+        if changed:
+            continue
+        new_d = X[:6] / np.sqrt(X[:6] @ X[:6])
+        new_h = X[6]
+        closed = support_value(a, M, new_d, L1)
+        if not abs(closed - new_h) <= 1e-10 * abs(new_h):
+            return -2, d, h, out_lam, out_u
+        if not (closed <= h * (1.0 + 1e-9) and np.sqrt((new_d - d) @ (new_d - d)) <= POLISH_RADIUS):
+            return -3, d, h, out_lam, out_u
+        position = 0
+        vpos = 7 + count
+        for i in range(k):
+            if not active[i]:
+                continue
+            value = max(X[7 + position], 0.0)
+            position += 1
+            out_lam[i] = value
+            m = rows[i]
+            if apex[i]:
+                for r in range(m):
+                    out_u[i, r] = X[vpos + r] / value if value > 0 else 0.0
+                vpos += m
+            elif m > 0:
+                md = np.zeros(3)
+                rho = 0.0
+                for r in range(m):
+                    for c in range(6):
+                        md[r] += M[i, r, c] * new_d[c]
+                    rho += md[r] * md[r]
+                rho = np.sqrt(rho)
+                for r in range(m):
+                    out_u[i, r] = md[r] / rho
+        total = out_lam.sum()
+        if not total > 0:
+            return -4, d, h, out_lam, out_u
+        return 1, new_d, closed, out_lam / total, out_u
+    return -5, d, h, out_lam, out_u

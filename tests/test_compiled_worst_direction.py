@@ -1,0 +1,163 @@
+"""The compiled worst-direction path (graspplan.quality.compiled) against the reference path
+(numpy and Clarabel in worst_direction.py): the conic solver, the Newton polish, the whole
+search, its fallbacks, and the cone algebra it is built on."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from epsilon_helpers import closed_grasp
+
+from graspplan import cones
+from graspplan.quality import compiled
+from graspplan.quality import worst_direction as wd
+from graspplan.quality.support import SupportFunction
+
+MODELS = [("pcwf", 3), ("pcwf", 5), ("sfce", 3), ("fpc", 7)]
+
+
+def _inside(rng, kinds, sizes):
+    v = []
+    for kind, size in zip(kinds, sizes):
+        block = rng.normal(size=size)
+        if kind == compiled.NONNEG:
+            block = np.abs(block) + 0.1
+        else:
+            block[0] = np.linalg.norm(block[1:]) + rng.uniform(0.05, 1.0)
+        v.append(block)
+    return np.concatenate(v)
+
+
+def _matrix(apply, rows):
+    out = np.zeros((rows, rows))
+    for j in range(rows):
+        column = np.zeros(rows)
+        apply(np.eye(rows)[j].copy(), column)
+        out[:, j] = column
+    return out
+
+
+def test_nesterov_todd_scaling_and_jordan_algebra(rng):
+    kinds = np.array([compiled.SOC, compiled.NONNEG, compiled.SOC])
+    sizes = np.array([3, 2, 4])
+    rows = int(sizes.sum())
+    for _ in range(5):
+        s, z = _inside(rng, kinds, sizes), _inside(rng, kinds, sizes)
+        square, lam, w, eta = np.zeros((rows, rows)), np.zeros(rows), np.zeros(rows), np.ones(3)
+        compiled._scaling(s, z, kinds, sizes, square, lam, w, eta)
+        W = _matrix(lambda v, out: compiled._apply_w(v, kinds, sizes, w, eta, s, z, out, False), rows)
+        W_inverse = _matrix(lambda v, out: compiled._apply_w(v, kinds, sizes, w, eta, s, z, out, True), rows)
+        np.testing.assert_allclose(W @ W_inverse, np.eye(rows), atol=1e-12)
+        np.testing.assert_allclose(W @ z, lam, atol=1e-12)  # lambda = W z = W^-1 s
+        np.testing.assert_allclose(W_inverse @ s, lam, atol=1e-12)
+        np.testing.assert_allclose(W_inverse @ W_inverse, square, atol=1e-12)
+        np.testing.assert_allclose(W, W.T, atol=1e-12)
+        r, quotient, back = rng.normal(size=rows), np.zeros(rows), np.zeros(rows)
+        compiled._jordan_divide(lam, r, kinds, sizes, quotient)
+        compiled._jordan_product(lam, quotient, kinds, sizes, back)
+        np.testing.assert_allclose(back, r, atol=1e-12)
+
+
+def test_max_step_reaches_the_cone_boundary(rng):
+    kinds = np.array([compiled.SOC, compiled.NONNEG, compiled.SOC])
+    sizes = np.array([3, 2, 4])
+    for _ in range(20):
+        v = _inside(rng, kinds, sizes)
+        dv = rng.normal(size=len(v)) * 3
+        alpha = compiled._max_step(v, dv, kinds, sizes)
+        if np.isfinite(alpha):
+            assert compiled._interior(v + (1 - 1e-9) * alpha * dv, kinds, sizes)
+            assert not compiled._interior(v + (1 + 1e-9) * alpha * dv, kinds, sizes)
+        else:
+            assert compiled._interior(v + 1e6 * dv, kinds, sizes)
+
+
+@pytest.mark.parametrize("model,count", MODELS)
+@pytest.mark.parametrize("budget", ["l1", "linf"])
+def test_conic_solver_matches_clarabel_on_tangent_plane_programs(model, count, budget, rng):
+    support = SupportFunction(closed_grasp(model, count), budget)
+    data = wd.plane_data(support)
+    for _ in range(4):
+        d = rng.normal(size=6)
+        d /= np.linalg.norm(d)
+        A = data.A.copy()
+        A[0, :6] = d
+        start = np.zeros(A.shape[1])
+        compiled.plane_start(support.a, support.M, d, A.shape[1] - 6, start)
+        status, x, z, iterations = compiled.conic_solve(data.q, A, data.b, data.kinds, data.sizes, start, wd.COMPILED_GAP)
+        assert status == compiled.SOLVED and iterations < compiled.MAX_IPM
+        # the same optimum as Clarabel: the value of the normalised step over d . y
+        direction, _ = wd.tangent_plane_step(support, d)
+        reference = support.values(direction[None])[0] / (d @ direction)
+        assert data.q @ x == pytest.approx(reference, rel=1e-6, abs=1e-9)
+        # primal feasible, dual feasible (q + A^T z = 0, z in the dual cones), small gap
+        s = data.b - A @ x
+        assert abs(s[0]) < 1e-9
+        assert compiled._interior(s[1:] + 1e-12, data.kinds[1:], data.sizes[1:])
+        assert np.abs(data.q + A.T @ z).max() < 1e-7
+        assert compiled._interior(z[1:] + 1e-12, data.kinds[1:], data.sizes[1:])
+        assert s[1:] @ z[1:] <= wd.COMPILED_GAP * abs(data.q @ x) + compiled.ABSOLUTE_GAP
+
+
+@pytest.mark.parametrize("model,count", MODELS)
+def test_polish_reaches_the_local_minimum_exactly(model, count, rng):
+    """From the same seed, compiled refinement + Newton polish and the Clarabel reference reach
+    the same local minimum (the polish more exactly: the reference stops on a small decrease);
+    the polished force is an exact maximiser in FC ∩ U and no tangent-plane step improves on it."""
+    contacts = closed_grasp(model, count)
+    support = SupportFunction(contacts, "l1")
+    for _ in range(3):
+        seed = rng.normal(size=6)
+        value, direction, force, _ = wd.refine(support, seed)
+        reference = wd.refine_reference(support, seed)
+        if abs(direction @ reference[1]) < 0.999:
+            continue  # the two paths took different basins from this seed
+        assert value <= reference[0] * (1 + 1e-10)
+        assert value == pytest.approx(reference[0], rel=1e-5)
+        step, _ = wd.tangent_plane_step(support, direction)  # Clarabel: a local minimum
+        assert support.values(step[None])[0] >= value * (1 - 1e-9)
+        assert np.linalg.norm(support.G @ force - value * direction) < 1e-10
+        assert cones.components(contacts, force)[0].sum() == pytest.approx(1.0, abs=1e-10)
+        assert np.all(cones.cone_value(contacts, force) >= -1e-10)
+        # and the value is h in closed form at the unit direction
+        assert np.linalg.norm(direction) == pytest.approx(1.0, abs=1e-14)
+        assert value == pytest.approx(support.values(direction[None])[0], rel=1e-14)
+
+
+@pytest.mark.parametrize("model,count", MODELS)
+@pytest.mark.parametrize("budget", ["l1", "linf"])
+def test_compiled_search_agrees_with_the_reference_search(model, count, budget, monkeypatch):
+    contacts = closed_grasp(model, count)
+    compiled_worst = wd.worst_direction(SupportFunction(contacts, budget))
+    monkeypatch.setattr(wd, "COMPILED", False)
+    reference = wd.worst_direction(SupportFunction(contacts, budget))
+    # the same minimum, or a lower one (both values are h at a unit direction: upper bounds)
+    assert compiled_worst.value <= reference.value * (1 + 1e-8)
+    assert compiled_worst.value == pytest.approx(reference.value, rel=1e-6)
+    assert compiled_worst.stationarity <= max(1e-8, 2 * reference.stationarity)
+
+
+def test_failed_compiled_solves_fall_back_to_the_reference_path(monkeypatch):
+    contacts = closed_grasp("pcwf", 4)
+    expected = wd.worst_direction(SupportFunction(contacts, "l1"))
+    calls = []
+
+    def failing(support, d0, max_steps):
+        calls.append(max_steps)
+        return None
+
+    monkeypatch.setattr(wd, "_refine_compiled", failing)
+    fallback = wd.worst_direction(SupportFunction(contacts, "l1"))
+    assert calls  # the compiled path was asked first
+    assert fallback.value == pytest.approx(expected.value, rel=1e-7)
+    assert fallback.stationarity < 1e-8
+
+
+def test_failed_polish_falls_back_to_reference_steps(monkeypatch):
+    contacts = closed_grasp("pcwf", 3)
+    support = SupportFunction(contacts, "l1")
+    polished = wd.worst_direction(support)
+    monkeypatch.setattr(wd, "_newton_polish", lambda *args: None)
+    fallback = wd.worst_direction(SupportFunction(contacts, "l1"))
+    assert fallback.value == pytest.approx(polished.value, rel=1e-8)
+    assert fallback.stationarity < 1e-8
