@@ -13,6 +13,7 @@ with ``L`` the torque scale, so that the plain Euclidean norm of ``w`` is the pa
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -145,11 +146,13 @@ class ContactSet:
         """Inward normals ``nu_i = -n_i`` (the directions fingers push)."""
         return -self.normals
 
-    @property
+    @functools.cached_property
     def offsets(self) -> np.ndarray:
-        """Start index of each contact's variables in ``x``; the last entry is n."""
-        sizes = [m.size for m in self.models]
-        return np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        """Start index of each contact's variables in ``x``; the last entry is n (read-only)."""
+        offsets = np.zeros(len(self.models) + 1, dtype=int)
+        np.cumsum([m.size for m in self.models], out=offsets[1:])
+        offsets.setflags(write=False)
+        return offsets
 
 
 def grasp_map(contacts: ContactSet) -> np.ndarray:

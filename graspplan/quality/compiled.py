@@ -1002,3 +1002,45 @@ def polish(a, M, rows, d, lam):
             return -4, d, h, out_lam, out_u
         return 1, new_d, closed, out_lam / total, out_u
     return -5, d, h, out_lam, out_u
+
+
+# -- the L2 support function for FPC and PCWF contacts ------------------------------------------
+FPC_CODE, PCWF_CODE = 0, 1  # model codes of l2_values (SFCE projections stay in numpy)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def l2_values(G, nu, mu, codes, offsets, D):
+    """``h(d) = |Proj_FC(G^T d)|`` for a batch (m, 6) of directions, FPC and PCWF contacts
+    (the closed forms of ``support.project_batch``)."""
+    out = np.empty(D.shape[0])
+    n = G.shape[1]
+    c = np.empty(n)
+    for j in range(D.shape[0]):
+        for col in range(n):
+            total = 0.0
+            for r in range(6):
+                total += G[r, col] * D[j, r]
+            c[col] = total
+        square = 0.0
+        for i in range(len(codes)):
+            start = offsets[i]
+            if codes[i] == FPC_CODE:
+                value = max(c[start], 0.0)
+                square += value * value
+                continue
+            s = c[start] * nu[i, 0] + c[start + 1] * nu[i, 1] + c[start + 2] * nu[i, 2]
+            t = 0.0
+            for axis in range(3):
+                tangential = c[start + axis] - s * nu[i, axis]
+                t += tangential * tangential
+            t = np.sqrt(t)
+            m = mu[i]
+            if t <= m * s:  # inside the cone
+                square += s * s + t * t
+            elif m * t <= -s:  # in the polar cone: projects to 0
+                continue
+            else:  # onto the boundary ray (nu + mu e_t) / sqrt(1 + mu^2)
+                scale = (s + m * t) / (1.0 + m * m)
+                square += scale * scale * (1.0 + m * m)
+        out[j] = np.sqrt(square)
+    return out

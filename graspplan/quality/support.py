@@ -22,6 +22,7 @@ import enum
 import numpy as np
 
 from ..contacts import ContactModel, ContactSet, grasp_map
+from . import compiled
 
 
 class Budget(str, enum.Enum):
@@ -79,6 +80,11 @@ class SupportFunction:
             rows = B @ block.T
             self.M[i, : len(rows)] = rows
         self.cache = {}  # solver templates keyed by purpose (see worst_direction.tangent_plane_step)
+        # the compiled L2 values apply to FPC and PCWF contacts (SFCE projections: numpy)
+        codes = {ContactModel.FPC: compiled.FPC_CODE, ContactModel.PCWF: compiled.PCWF_CODE}
+        self._l2_codes = None
+        if self.budget is Budget.L2 and all(m in codes for m in contacts.models):
+            self._l2_codes = np.array([codes[m] for m in contacts.models], dtype=np.int64)
 
     # -- per-contact slice supports ------------------------------------------------------------
     def raw(self, D: np.ndarray):
@@ -124,6 +130,10 @@ class SupportFunction:
         """``h(d)`` for a batch (m, 6) of directions (not necessarily unit: h is 1-homogeneous)."""
         D = np.atleast_2d(D)
         if self.budget is Budget.L2:
+            if self._l2_codes is not None:
+                nu = -self.contacts.normals
+                offsets = np.asarray(self.contacts.offsets, dtype=np.int64)
+                return compiled.l2_values(self.G, nu, self.contacts.mu, self._l2_codes, offsets, np.ascontiguousarray(D, dtype=float))
             return np.linalg.norm(project_batch(self.contacts, D @ self.G), axis=1)
         sigma = np.maximum(self.raw(D)[0], 0.0)
         return sigma.max(axis=1) if self.budget is Budget.L1 else sigma.sum(axis=1)
