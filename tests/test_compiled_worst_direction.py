@@ -175,3 +175,37 @@ def test_compiled_l2_values_match_the_numpy_projection(model, count, rng):
     np.testing.assert_allclose(support.values(D), expected, rtol=1e-13, atol=1e-15)
     # SFCE contacts keep the numpy projection
     assert SupportFunction(closed_grasp("sfce", 3), "l2")._l2_codes is None
+
+
+@pytest.mark.parametrize("model,count", [("pcwf", 3), ("sfce", 3)])
+def test_apex_directions_make_a_whole_friction_disk_supporting(model, count):
+    support = SupportFunction(closed_grasp(model, count), "l1")
+    directions = wd.apex_directions(support)
+    per_contact = wd.APEX_SEEDS
+    assert directions.shape == (2 * count * per_contact, 6)
+    np.testing.assert_allclose(np.linalg.norm(directions, axis=1), 1.0, atol=1e-12)
+    for i in range(count):
+        rows = len(support.B[i])
+        for block in (directions[i * per_contact : (i + 1) * per_contact], directions[(count + i) * per_contact : (count + i + 1) * per_contact]):
+            assert np.abs(block @ support.M[i, :rows].T).max() < 1e-12  # M_i d = 0
+            assert np.abs(block @ support.M[(i + 1) % count, : len(support.B[(i + 1) % count])].T).max() > 1e-3
+
+
+def test_bracket_search_from_facets_recovers_a_missed_minimum(rng):
+    """Handed a poor local minimum, the L1 bracket's search from the inner polytope's nearest
+    facets finds the global one (the full search's value) and keeps the bracket certified."""
+    from graspplan.quality.hull import bracket
+
+    support = SupportFunction(closed_grasp("pcwf", 4), "l1")
+    best = wd.worst_direction(support)
+    poor = None
+    for seed in rng.normal(size=(200, 6)):
+        value, direction, force, steps = wd.refine(support, seed)
+        if value > best.value * 1.02:
+            poor = wd.WorstDirection(value, direction, force, steps, 0.0)
+            break
+    assert poor is not None, "no second local minimum from 200 seeds"
+    interval = bracket(support, poor)
+    assert interval.upper == pytest.approx(best.value, rel=1e-9)
+    assert interval.lower <= interval.upper
+    assert interval.worst.value == interval.upper

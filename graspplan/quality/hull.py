@@ -95,7 +95,14 @@ def bracket(
         # breaks down; the 32-edge inscribed pyramids give the lower bound instead
         wrenches = pyramid_wrenches(support.contacts, pyramid_edges)
         scale = float(np.max(np.linalg.norm(wrenches, axis=1)))
-        lower = max(0.0, inradius(wrenches)[0] - 1e-12 * scale)
+        radius, hull = inradius(wrenches)
+        lower = max(0.0, radius - 1e-12 * scale)
+        if hull is not None:
+            # the normals of the facets nearest the origin point into the basins of the worst
+            # directions (the pyramids are within about 1 % of the exact body): a local search
+            # from each catches a global minimum the seeded search missed
+            worst = _search_from_facets(support, worst, hull)
+            upper = worst.value
         return Bracket(min(lower, upper), upper, worst, len(wrenches), 1)
     seeds = seed_directions(support)
     # L1 support points lie on the contacts' base circles, whose hull has about (m/k)^k facets
@@ -129,6 +136,32 @@ def bracket(
         points = np.vstack([points, support.support_points(normals)])
     count = len(points)
     return Bracket(min(lower, upper), upper, worst, count, rounds)
+
+
+FACET_SEEDS = 6  # distinct nearest-facet normals searched from (L1 bracket)
+
+
+def _search_from_facets(support: SupportFunction, worst: WorstDirection, hull, count: int = FACET_SEEDS) -> WorstDirection:
+    """Refine from the normals of the facets nearest the origin (mutually more than 0.1 rad
+    apart); keep the lowest value found, the given one included."""
+    order = np.argsort(-hull.equations[:, -1], kind="stable")
+    chosen = []
+    for index in order:
+        normal = hull.equations[index, :-1]
+        if all(normal @ other < np.cos(0.1) for other in chosen):
+            chosen.append(normal)
+        if len(chosen) >= count:
+            break
+    steps = worst.steps
+    for normal in chosen:
+        if support.values(normal[None, :])[0] >= worst.value * 1.5:
+            continue  # far from the minimum: its basin is not the worst one
+        value, direction, force, more = refine(support, normal)
+        steps += more
+        if value < worst.value * (1.0 - 1e-12):
+            stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+            worst = WorstDirection(value, direction, force, steps, stationarity)
+    return worst
 
 
 def pyramid_wrenches(contacts: ContactSet, edges: int = 8, focus: np.ndarray | None = None, levels: int = 12) -> np.ndarray:

@@ -59,13 +59,14 @@ class SupportFunction:
         self.B = []
         self.a = np.zeros((k, 6))
         self.M = np.zeros((k, 3, 6))
+        tangents = np.linalg.svd(nu[:, :, None], full_matrices=True)[0][:, :, 1:]  # (k, 3, 2), one call
         for i, model in enumerate(contacts.models):
             block = self.G[:, offsets[i] : offsets[i + 1]]
             if model is ContactModel.FPC:
                 normal_part = np.ones(1)
                 B = np.zeros((0, 1))
             else:
-                tangent = np.linalg.svd(nu[i][:, None], full_matrices=True)[0][:, 1:]  # (3, 2)
+                tangent = tangents[i]  # an orthonormal basis of the tangent plane (3, 2)
                 if model is ContactModel.PCWF:
                     normal_part = nu[i].copy()
                     B = contacts.mu[i] * tangent.T
