@@ -6,6 +6,18 @@ the surface after every step. Step sizes come from the Barzilai-Borwein rule and
 until the Armijo condition holds, so the loss decreases monotonically: the flow is a descent
 method whatever the step rule proposes. Inner solves that fail at a trial point reject that trial
 point; a failure at the current point ends the flow with ``StopReason.FAILED``.
+
+A flow with a target (phase one) whose line search fails along the gradient is at a kink of its
+objective (a non-unique inner optimum, or an edge of a triangle mesh, where the surface's tangent
+plane and the normal field's derivative jump); one whose accepted step moves no contact by more
+than ``SAMPLING_RADII[0]`` of the object's size is crawling along a ridge (a kink the gradient runs
+across). In both cases it tries the gradient-sampling direction (Burke, Lewis and Overton 2005):
+the negative of the shortest vector in the convex hull of the gradient and the gradients at
+``4 k`` nearby points (each contact moved by ``+-radius`` along its two tangent axes, every
+gradient projected onto the current tangent planes), with the same Armijo rule, for radii ``1e-3, 1e-5, 1e-7`` of the object's size (see :func:`sampled_descent`),
+and takes it when the line search failed, or when it decreases the loss more than the short step.
+At a kink the shortest vector is the steepest-descent direction of the nonsmooth function (it
+runs along the crease), so the flow moves on; where it is zero the point is stationary.
 """
 
 from __future__ import annotations
@@ -49,12 +61,16 @@ class FlowSettings:
     max_step : float
         Largest displacement of one contact in one step, as a fraction of the object's size.
     tolerances : Tolerances
+    sampling : bool
+        Whether a flow with a target retries a failed line search along the gradient-sampling
+        direction (module docstring; off only for comparisons).
     """
 
     max_iterations: int = 500
     tolerance: float = 1e-9
     max_step: float = 0.25
     tolerances: Tolerances = DEFAULT
+    sampling: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -172,6 +188,14 @@ def gradient_flow(
             step *= settings.tolerances.line_search_shrink
             if step * largest < 1e-15 * size:
                 break
+        if target is not None and settings.sampling:
+            if accepted is None:
+                accepted = sampled_descent(problem, sample, gradient, loss, settings)
+            elif np.sqrt(((accepted[0].points - sample.points) ** 2).sum(axis=1)).max() < SAMPLING_RADII[0] * size:
+                # a short step: a ridge of the objective (a kink the gradient runs across)
+                alternative = sampled_descent(problem, sample, gradient, loss, settings)
+                if alternative is not None and alternative[1] < accepted[1]:
+                    accepted = alternative
         if accepted is None:
             return finish(sample, evaluation, iteration, StopReason.LINE_SEARCH)
         trial, new_loss, new_gradient, new_evaluation = accepted
@@ -186,3 +210,72 @@ def gradient_flow(
         if target is None and change <= tol * max(1.0, abs(loss)):
             return finish(sample, evaluation, iteration + 1, StopReason.VALUE)
     return finish(sample, evaluation, settings.max_iterations, StopReason.MAX_ITERATIONS)
+
+
+#: radii (fractions of the object's size) of the gradient-sampling fallback, largest first
+SAMPLING_RADII = (1e-3, 1e-5, 1e-7)
+
+
+def _tangent_axes(planes: np.ndarray) -> np.ndarray:
+    """Two orthonormal vectors in each plane with the given unit normals, (k, 2, 3)."""
+    helper = np.where(np.abs(planes[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    first = helper - np.sum(helper * planes, axis=1, keepdims=True) * planes
+    first /= np.linalg.norm(first, axis=1, keepdims=True)
+    second = np.cross(planes, first)
+    return np.stack([first, second], axis=1)
+
+
+def shortest_in_hull(vectors: np.ndarray) -> np.ndarray:
+    """The point of smallest norm in the convex hull of the rows of ``vectors`` (m, d).
+
+    ``min |V^T l|^2`` over the simplex, as a nonnegative least-squares problem with the row
+    ``sum l = 1`` weighted heavily (exact up to ``1e-8`` relative here)."""
+    from scipy.optimize import nnls  # local: keeps the CLI's start-up short
+
+    scale = float(np.abs(vectors).max())
+    if scale == 0.0:
+        return np.zeros(vectors.shape[1])
+    weight = 1e4
+    system = np.vstack([vectors.T / scale, weight * np.ones((1, len(vectors)))])
+    rhs = np.zeros(system.shape[0])
+    rhs[-1] = weight
+    combination = nnls(system, rhs)[0]
+    combination /= combination.sum()
+    return combination @ vectors
+
+
+def sampled_descent(problem: Problem, sample: SurfaceSample, gradient: np.ndarray, loss: float, settings: FlowSettings):
+    """A step along the gradient-sampling direction (module docstring), or None.
+
+    Returns ``(trial, loss, gradient, evaluation)`` at the first accepted step: the Armijo
+    condition ``loss(trial) <= loss - armijo * step * |g|^2`` along ``-g``, ``g`` the shortest
+    vector in the hull of the sampled gradients, for the radii of ``SAMPLING_RADII`` in turn.
+    """
+    surface = problem.surface
+    size = surface.size
+    planes = sample.normals if sample.tangent_normals is None else sample.tangent_normals
+    axes = _tangent_axes(planes)
+    k = sample.count
+    for radius in SAMPLING_RADII:
+        gradients = [gradient]
+        for i in range(k):
+            for axis in axes[i]:
+                for sign in (1.0, -1.0):
+                    displacement = np.zeros((k, 3))
+                    displacement[i] = sign * radius * size * axis
+                    _, nearby, _, _ = _try_loss(problem, surface.step(sample, displacement))
+                    if nearby is not None:
+                        gradients.append(nearby - np.sum(nearby * planes, axis=1, keepdims=True) * planes)
+        direction = shortest_in_hull(np.array([g.ravel() for g in gradients])).reshape(k, 3)
+        squared = float((direction * direction).sum())
+        largest = float(np.sqrt((direction * direction).sum(axis=1)).max())
+        if largest * size <= 1e-12 * max(1.0, abs(loss)):
+            continue
+        step = settings.max_step * size / largest
+        while step * largest >= 1e-15 * size:
+            trial = surface.step(sample, -step * direction)
+            new_loss, new_gradient, new_evaluation, _ = _try_loss(problem, trial)
+            if new_loss is not None and new_loss <= loss - settings.tolerances.armijo * step * squared:
+                return trial, new_loss, new_gradient, new_evaluation
+            step *= settings.tolerances.line_search_shrink
+    return None

@@ -19,16 +19,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import quality as quality_registry
 from .errors import SolverError, SurfaceError
 from .flow import FlowResult, FlowSettings, StopReason, gradient_flow
 from .problem import Problem
+from .quality.margin import Floor, PhaseOneMargin
 from .surfaces import SurfaceSample
 
 #: fc_margin value (normal forces summing to 1) at which phase one hands over to the main flow.
 PHASE_ONE_TARGET = 1e-3
-#: name of the phase-one objective
-PHASE_ONE_QUALITY = "fc_margin"
+#: price rho of normal force below the floor in phase one's floored margin (docs/method.md)
+PHASE_ONE_WEIGHT = 1e3
+#: phase one's floor: every contact should carry PHASE_ONE_TARGET of the unit total normal force
+PHASE_ONE_FLOOR = Floor(PHASE_ONE_TARGET, PHASE_ONE_WEIGHT)
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,25 +77,41 @@ def start_samples(problem: Problem, starts: int, seed: int, initial: SurfaceSamp
     return samples
 
 
+def phase_one(problem: Problem, sample: SurfaceSample, settings: FlowSettings, record: bool = True, objective=None):
+    """Lead a start into force closure when the problem's function needs it.
+
+    Returns ``(phase_one, error)``: the phase-one flow (None when none was needed) and why the
+    start failed (``""`` when it did not). The flow follows ``objective``, by default the floored
+    margin (:class:`~graspplan.quality.margin.PhaseOneMargin` with ``PHASE_ONE_FLOOR``), and
+    hands over when it reaches ``PHASE_ONE_TARGET``, which is exactly when ``fc_margin`` does.
+    (``objective`` is for comparisons: ``benchmarks/bench_phase_one.py`` passes plain ``fc_margin``.)
+    """
+    if not problem.quality.needs_force_closure:
+        return None, ""
+    try:
+        feasible = problem.evaluate(sample, gradient=False).feasible
+    except (SolverError, SurfaceError) as error:
+        return None, str(error)
+    if feasible:
+        return None, ""
+    objective = PhaseOneMargin(PHASE_ONE_FLOOR) if objective is None else objective
+    margin = Problem(problem.surface, objective, problem.template)
+    flow = gradient_flow(margin, sample, settings, target=PHASE_ONE_TARGET, record=record)
+    if flow.reason is not StopReason.TARGET:
+        return flow, f"phase one did not reach force closure ({flow.reason.value})"
+    return flow, ""
+
+
 def run_start(problem: Problem, index: int, sample: SurfaceSample, settings: FlowSettings, record: bool = True):
     """Phase one (if needed) and the main flow from one start."""
-    phase_one = None
-    if problem.quality.needs_force_closure:
-        try:
-            feasible = problem.evaluate(sample, gradient=False).feasible
-        except (SolverError, SurfaceError) as error:
-            return StartResult(index, None, None, f"start {index}: {error}")
-        if not feasible:
-            margin = Problem(problem.surface, quality_registry.get(PHASE_ONE_QUALITY), problem.template)
-            phase_one = gradient_flow(margin, sample, settings, target=PHASE_ONE_TARGET, record=record)
-            if phase_one.reason is not StopReason.TARGET:
-                return StartResult(
-                    index, None, phase_one, f"start {index}: phase one did not reach force closure ({phase_one.reason.value})"
-                )
-            sample = phase_one.sample
+    first, error = phase_one(problem, sample, settings, record)
+    if error:
+        return StartResult(index, None, first, f"start {index}: {error}")
+    if first is not None:
+        sample = first.sample
     flow = gradient_flow(problem, sample, settings, record=record)
     error = f"start {index}: {flow.message}" if flow.reason is StopReason.FAILED else ""
-    return StartResult(index, flow, phase_one, error)
+    return StartResult(index, flow, first, error)
 
 
 # -- parallel execution ------------------------------------------------------------------------

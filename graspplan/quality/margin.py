@@ -20,6 +20,21 @@ The last term is the rotation of cone i with its axis (the cone depends on ``nu_
 a rotation): rotating by ``omega`` changes ``c_i . y_i`` by ``omega . (c_i x y_i)``, and a change
 ``dnu`` is the rotation ``omega = nu x dnu``. No tangent frame enters the gradient.
 
+Phase one's floored margin (``floor`` of :func:`solve_margin`, :class:`PhaseOneMargin`). ``m`` has
+plateaus: where two contacts squeeze the object between them (an internal force inside their
+cones) and a third cannot resist the one wrench they leave free, the maximiser leaves the third
+contact idle (zero force), ``t = 0`` exactly, and ``m = 0`` with a zero gradient on an open set of
+grasps. The floored margin makes every contact carry a normal force of at least ``delta`` at a cost:
+
+    m_delta = max t - rho sum_i u_i   s.t.  (the constraints of m),  xi_i^T x_i + u_i >= delta,  u >= 0
+
+It is always feasible where ``m`` is (``u`` absorbs the floor), ``m_delta <= m``, and ``m_delta = m``
+wherever ``m >= delta`` (the optimal internal force of ``m`` then already has every normal force
+``>= t >= delta``). With ``delta`` the phase-one target, ``m_delta`` reaches the target exactly when
+``m`` does. On a plateau the idle contact must push (when ``rho`` exceeds the cost rate of its
+push), so ``m_delta`` measures how far that contact is from resisting the free wrench, and its
+gradient moves it. The floor rows add ``sum_i w_i x_i^T dxi_i`` to ``dm`` (``w_i`` their multipliers).
+
 Only this module imports ``clarabel``.
 """
 
@@ -78,6 +93,11 @@ class MarginSolution:
         Smallest and largest singular values of G (rank 6 when ``sigma_min > rank * sigma_max``,
         ``rank`` the relative tolerance of :class:`~graspplan.tolerances.Tolerances`).
     iterations : int
+    shift : float or None
+        The cone shift t of the floored margin (``floor`` given; its ``value`` is then the penalised
+        objective ``t - rho sum u``). None for the plain margin, whose value is t.
+    floor_multiplier : (k,) float or None
+        ``w``, the multipliers of the floor rows ``xi_i^T x_i + u_i >= delta`` (``floor`` given).
     """
 
     value: float
@@ -90,6 +110,8 @@ class MarginSolution:
     sigma_max: float
     iterations: int
     rank_tolerance: float = DEFAULT.rank
+    shift: float | None = None
+    floor_multiplier: np.ndarray | None = None
 
     @property
     def full_rank(self) -> bool:
@@ -129,7 +151,23 @@ def _cone_maps(contacts: ContactSet):
     return maps
 
 
-def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT) -> MarginSolution:
+@dataclass(frozen=True)
+class Floor:
+    """The floor of phase one's floored margin (module docstring).
+
+    Attributes
+    ----------
+    level : float
+        ``delta``: the normal force every contact should carry (total normal force 1).
+    weight : float
+        ``rho``: the price of a unit of normal force below the floor, in units of the margin.
+    """
+
+    level: float
+    weight: float
+
+
+def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT, floor: Floor | None = None) -> MarginSolution:
     """Solve the margin SOCP with Clarabel and map its status to graspplan's.
 
     The equilibrium rows are ``G x = 0`` when G has rank 6 and ``V_r^T x = 0`` (the orthonormal
@@ -138,7 +176,8 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT) -> Marg
     instead makes the cone rows dense, and Clarabel then fails on some ordinary 7-contact
     problems.) When ``xi`` is orthogonal to the null space of G no internal force has a positive
     total normal force: the status is ``no_internal_force``, found by linear algebra with its
-    certificate ``y`` (``G^T y = xi``) before any solve.
+    certificate ``y`` (``G^T y = xi``) before any solve. With ``floor`` the problem is phase
+    one's floored margin (module docstring); its solution is not a certificate.
 
     Raises
     ------
@@ -172,8 +211,10 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT) -> Marg
     offsets = contacts.offsets
     maps = _cone_maps(contacts)
     E = G if rank == 6 else Vt[:rank]
-    rows = rank + 1 + n
-    A = np.zeros((rows, n + 1))
+    k = contacts.count
+    extra = 0 if floor is None else k  # the slacks u
+    rows = rank + 1 + n + 2 * extra
+    A = np.zeros((rows, n + 1 + extra))
     b = np.zeros(rows)
     A[:rank, :n] = E
     A[rank, :n] = xi
@@ -188,9 +229,19 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT) -> Marg
         A[row : row + size, n] = M @ xi[j : j + size]
         cones.append(clarabel.NonnegativeConeT(1) if model is ContactModel.FPC else clarabel.SecondOrderConeT(size))
         row += size
-    q = np.zeros(n + 1)
+    q = np.zeros(n + 1 + extra)
     q[n] = -1.0
-    P = scipy.sparse.csc_matrix((n + 1, n + 1))
+    if floor is not None:
+        # s = xi_i^T x_i + u_i - delta >= 0, then s = u_i >= 0
+        for i in range(k):
+            j, size = offsets[i], contacts.models[i].size
+            A[row + i, j : j + size] = -xi[j : j + size]
+            A[row + i, n + 1 + i] = -1.0
+            A[row + k + i, n + 1 + i] = -1.0
+        b[row : row + k] = -floor.level
+        cones.append(clarabel.NonnegativeConeT(2 * k))
+        q[n + 1 :] = floor.weight
+    P = scipy.sparse.csc_matrix((n + 1 + extra, n + 1 + extra))
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     # tighter than Clarabel's defaults (1e-8): the envelope gradient inherits the solver's accuracy
@@ -204,17 +255,25 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT) -> Marg
     z = np.asarray(solution.z, dtype=float)
     cone_multiplier = _cone_multiplier(contacts, maps, z, rank + 1)
     normal_multiplier = float(z[rank])
-    # stationarity in x: c = G^T z_G + z_1 xi, with c - z_1 xi orthogonal to null(G)
-    wrench_multiplier = np.linalg.lstsq(G.T, cone_multiplier - normal_multiplier * xi, rcond=None)[0]
+    # stationarity in x: c = G^T z_G + z_1 xi (- w_i xi_i with a floor), c - z_1 xi orthogonal to null(G)
+    balance = cone_multiplier - normal_multiplier * xi
+    floor_multiplier = None
+    if floor is not None:
+        floor_multiplier = z[row : row + k].copy()
+        balance = balance + np.repeat(floor_multiplier, np.diff(offsets)) * xi
+    wrench_multiplier = np.linalg.lstsq(G.T, balance, rcond=None)[0]
     solution_x = np.asarray(solution.x, dtype=float)
+    value = float(solution_x[n]) if floor is None else -float(q @ solution_x)
     return MarginSolution(
-        value=float(solution_x[n]),
+        value=value,
         status=mapped,
         force=solution_x[:n],
         wrench_multiplier=wrench_multiplier,
         normal_multiplier=normal_multiplier,
         cone_multiplier=cone_multiplier,
         iterations=int(solution.iterations),
+        shift=None if floor is None else float(solution_x[n]),
+        floor_multiplier=floor_multiplier,
         **common,
     )
 
@@ -235,12 +294,16 @@ def margin_gradient(contacts: ContactSet, solution: MarginSolution):
     """``(dm/dp, dm/dn)``, each (k, 3), by the envelope theorem (see the module docstring).
 
     The normal gradient is tangential (its component along each normal is removed: only unit
-    normals are meaningful)."""
-    x, t = solution.force, solution.value
+    normals are meaningful). For a floored margin the floor rows add ``w_i x_i`` to the
+    derivative with respect to ``xi_i``."""
+    x = solution.force
+    t = solution.value if solution.shift is None else solution.shift
     xi = cone_axis(contacts)
     c = solution.cone_multiplier
     C = -np.outer(solution.wrench_multiplier, x)
     c_xi = -(solution.normal_multiplier * x + t * c)
+    if solution.floor_multiplier is not None:
+        c_xi = c_xi + np.repeat(solution.floor_multiplier, np.diff(contacts.offsets)) * x
     grad_p, grad_n = grasp_map_adjoint(contacts, C, c_xi)
     nu = contacts.inward
     offsets = contacts.offsets
@@ -274,6 +337,32 @@ class ForceClosureMargin(QualityFunction):
             "status": solution.status,
             "sigma_min": solution.sigma_min,
         }
+        if solution.status == MarginStatus.NO_INTERNAL_FORCE:
+            reason = "no internal force with a positive total normal force (xi lies in the row space of G)"
+            return Evaluation(-np.inf, feasible=False, reason=reason, details=details)
+        if not gradient:
+            return Evaluation(solution.value, details=details)
+        grad_p, grad_n = margin_gradient(contacts, solution)
+        return Evaluation(solution.value, grad_p, grad_n, details=details)
+
+
+class PhaseOneMargin(QualityFunction):
+    """Phase one's objective: the floored margin ``m_delta`` (maximise; module docstring).
+
+    Not a registered metric: it is the flow's objective outside force closure only, and equals
+    ``fc_margin`` wherever ``fc_margin >= floor.level``.
+    """
+
+    name = "phase_one_margin"
+    sense = Sense.MAXIMISE
+
+    def __init__(self, floor: Floor, tolerances: Tolerances = DEFAULT):
+        self.floor = floor
+        self.tolerances = tolerances
+
+    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
+        solution = solve_margin(contacts, self.tolerances, self.floor)
+        details = {"status": solution.status, "shift": solution.shift}
         if solution.status == MarginStatus.NO_INTERNAL_FORCE:
             reason = "no internal force with a positive total normal force (xi lies in the row space of G)"
             return Evaluation(-np.inf, feasible=False, reason=reason, details=details)
