@@ -19,4 +19,7 @@ def verify(result: Path = typer.Argument(..., help="Result file (JSON) written b
         fail(str(error), BAD_INPUT)
     if not report.ok:
         fail(f"{result}: {report.failure}", FAILED)
-    typer.echo(f"{result}: all {report.checked} certificates hold")
+    message = f"{result}: all {report.checked} certificates hold"
+    if report.uncertified:
+        message += f"; {len(report.uncertified)} grasp(s) marked without a certificate: " + "; ".join(report.uncertified)
+    typer.echo(message)

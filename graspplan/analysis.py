@@ -23,17 +23,20 @@ class Analysis:
     bounds : dict
         name -> ``[lower, upper]`` certified bracket, for metrics found by a nonconvex search.
     reasons : dict
-        name -> why its value is ``None``.
-    force_closure : bool
-    certificate : dict
-        Checkable evidence (``graspplan verify``).
+        name -> why its value is ``None`` (``"certificate"`` and ``"force_closure"`` when the
+        certificate could not be computed).
+    force_closure : bool or None
+        None when the certificate could not be computed (a marked failure, never a guess).
+    certificate : dict or None
+        Checkable evidence (``graspplan verify``); None with ``reasons["certificate"]`` when its
+        inner solve failed.
     """
 
     metrics: dict
     bounds: dict
     reasons: dict
-    force_closure: bool
-    certificate: dict = field(default_factory=dict)
+    force_closure: bool | None
+    certificate: dict | None = field(default_factory=dict)
 
 
 def applicable_metrics(models) -> list[str]:
@@ -49,6 +52,11 @@ BRACKETED = ("epsilon_l1", "max_normal_force")
 def analyse(contacts: ContactSet, names=None, brackets: str = "epsilon_l1") -> Analysis:
     """Every applicable metric (or those named), their brackets and the force-closure certificate.
 
+    A metric whose inner solve fails is ``None`` with its reason; a certificate that cannot be
+    computed makes ``force_closure`` and ``certificate`` ``None`` with the reason under
+    ``reasons["certificate"]`` (and ``reasons["force_closure"]``): a marked failure of this grasp
+    alone, which ``graspplan verify`` reports as uncertified.
+
     Parameters
     ----------
     brackets : {"epsilon_l1", "all"}
@@ -62,7 +70,7 @@ def analyse(contacts: ContactSet, names=None, brackets: str = "epsilon_l1") -> A
         try:
             bracket = brackets == "all" or name in BRACKETED
             evaluation = function.evaluate(contacts, gradient=False, bounds=bracket)
-        except SolverError as error:
+        except (SolverError, np.linalg.LinAlgError) as error:
             metrics[name] = None
             reasons[name] = f"inner solve failed: {error}"
             continue
@@ -74,5 +82,10 @@ def analyse(contacts: ContactSet, names=None, brackets: str = "epsilon_l1") -> A
             reasons[name] = evaluation.reason or "not finite"
         if "bounds" in evaluation.details:
             bounds[name] = [None if b is None else float(b) for b in evaluation.details["bounds"]]
-    force_closure, certificate = certify(contacts)  # the only place that decides force closure
+    try:
+        force_closure, certificate = certify(contacts)  # the only place that decides force closure
+    except (SolverError, np.linalg.LinAlgError) as error:
+        reason = f"certificate failed: {error}"
+        reasons.update(certificate=reason, force_closure=reason)
+        return Analysis(metrics, bounds, reasons, None, None)
     return Analysis(metrics, bounds, reasons, bool(force_closure), certificate)

@@ -157,12 +157,18 @@ def negative_numbers(contacts: ContactSet, d: np.ndarray, source: str, tolerance
 # -- reading a result file ---------------------------------------------------------------------
 @dataclass
 class Report:
-    """Outcome of :func:`verify_result`: ``ok`` and, when not, the first failure with numbers."""
+    """Outcome of :func:`verify_result`: ``ok`` and, when not, the first failure with numbers.
+
+    ``uncertified`` lists the grasps marked as having no certificate (``certificate: null``,
+    ``force_closure: null`` and ``reasons.certificate``): nothing to check, so they neither hold
+    nor fail; ``checked`` counts the certificates that were checked.
+    """
 
     ok: bool = True
     checked: int = 0
     failure: str = ""
     notes: list = field(default_factory=list)
+    uncertified: list = field(default_factory=list)
 
     def fail(self, message: str) -> "Report":
         if self.ok:
@@ -315,8 +321,25 @@ def check_certificate(contacts: ContactSet, grasp: dict, tolerances: Tolerances 
     return f"unknown certificate kind {kind!r}"
 
 
+def marked_uncertified(grasp: dict) -> str:
+    """The reason a grasp is marked as having no certificate (``""`` when it is not marked).
+
+    Marked means ``certificate: null``, ``force_closure: null`` and a non-empty
+    ``reasons.certificate`` (CONTRACT.md: a value that could not be computed is null with its
+    reason). A certificate that is merely missing, or null beside a force-closure claim, is not
+    marked and fails."""
+    reasons = grasp.get("reasons")
+    reason = reasons.get("certificate") if isinstance(reasons, dict) else None
+    if grasp.get("certificate") is None and grasp.get("force_closure", False) is None and isinstance(reason, str):
+        return reason.strip()
+    return ""
+
+
 def verify_result(data: dict, tolerances: Tolerances = DEFAULT) -> Report:
-    """Re-check every grasp's certificate of a result (as loaded from JSON)."""
+    """Re-check every grasp's certificate of a result (as loaded from JSON).
+
+    A grasp marked as uncertified (:func:`marked_uncertified`) is listed in the report's
+    ``uncertified`` and not checked; every other grasp must carry a certificate that holds."""
     report = Report()
     job = data.get("job", {})
     frame = data.get("frame", {}) if isinstance(data.get("frame"), dict) else {}
@@ -324,6 +347,10 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT) -> Report:
         where = f"grasps[{index}]"
         if not isinstance(grasp, dict):
             raise ResultFormatError(f"{where}: a grasp must be a mapping")
+        reason = marked_uncertified(grasp)
+        if reason:
+            report.uncertified.append(f"{where} (rank {grasp.get('rank', index + 1)}): {reason}")
+            continue
         certificate = grasp.get("certificate") if isinstance(grasp.get("certificate"), dict) else {}
         try:
             contacts = _contacts_of(grasp, job, frame, certificate, where)
