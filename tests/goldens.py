@@ -32,22 +32,72 @@ def golden_document(config: Path) -> dict:
     return document
 
 
-def differences(actual, expected, path="", rtol=1e-6, atol=1e-9):
-    """Every place where two JSON documents differ beyond the tolerances (a list of strings)."""
-    found = []
+#: integer keys that count iterations: compared within ITERATION_BAND, not exactly (another
+#: machine's floating point can move an Armijo decision and so a flow's length by a few steps)
+COUNTS = {"iterations", "phase_one_iterations"}
+#: keys of position-like numbers (first order in where a flow stops): GEOMETRY_RTOL, with an absolute
+#: floor of GEOMETRY_RTOL times the object's size
+GEOMETRY = {"point", "normal", "coords", "points", "internal_force", "direction"}
+#: per-iteration histories (in ``runs``): length within the band, first and last entries compared
+HISTORY = {"value", "points", "coords"}
+VALUE_RTOL = 1e-6  # quality.value: what the search optimises (second order at an optimum)
+OTHER_RTOL = 1e-5  # every other number (metrics, certificates: first order in the contacts)
+GEOMETRY_RTOL = 1e-5
+ABSOLUTE = 1e-9  # values that converge to zero are compared absolutely
+
+
+def within_band(actual: int, expected: int) -> bool:
+    """Iteration counts agree when they differ by at most 3 or a quarter of the expected count."""
+    return abs(actual - expected) <= max(3, 0.25 * expected)
+
+
+def differences(actual, expected, path="", size=1.0):
+    """Every place where a result document differs from its golden one (a list of strings).
+
+    Keys, lengths, strings, booleans and the other integers must be equal; ``quality.value`` agrees
+    to ``VALUE_RTOL``, position-like numbers (``GEOMETRY``) to ``GEOMETRY_RTOL`` relative or
+    ``GEOMETRY_RTOL * size`` absolute, other floats to ``OTHER_RTOL`` (absolute ``ABSOLUTE`` near 0);
+    iteration counts within :func:`within_band`; a history in ``runs`` by its length (within the band),
+    its first entry (the start) and its last (where the flow stopped).
+    """
+    if not path and isinstance(expected, dict):
+        size = float(expected.get("frame", {}).get("size", size))
+    return _compare(actual, expected, path, size, OTHER_RTOL)
+
+
+def _compare(actual, expected, path, size, rtol, absolute=ABSOLUTE):
+    key = path.rsplit(".", 1)[-1].split("[", 1)[0]
     if isinstance(expected, dict):
         if not isinstance(actual, dict) or list(actual) != list(expected):
             return [f"{path}: keys {list(actual) if isinstance(actual, dict) else type(actual).__name__} != {list(expected)}"]
-        for key in expected:
-            found += differences(actual[key], expected[key], f"{path}.{key}", rtol, atol)
-    elif isinstance(expected, list):
-        if not isinstance(actual, list) or len(actual) != len(expected):
-            return [f"{path}: length differs"]
+        found = []
+        for name in expected:
+            child = f"{path}.{name}"
+            tolerance = VALUE_RTOL if child.endswith(".quality.value") else rtol
+            found += _compare(actual[name], expected[name], child, size, tolerance, absolute)
+        return found
+    if isinstance(expected, list):
+        if not isinstance(actual, list):
+            return [f"{path}: {type(actual).__name__} != list"]
+        if key in HISTORY and ".runs[" in path:
+            if not expected or not actual or not within_band(len(actual) - 1, len(expected) - 1):
+                return [f"{path}: {len(actual)} iterates, golden {len(expected)}"]
+            found = _compare(actual[0], expected[0], f"{path}[0]", size, rtol, absolute)
+            return found + _compare(actual[-1], expected[-1], f"{path}[-1]", size, rtol, absolute)
+        if len(actual) != len(expected):
+            return [f"{path}: length {len(actual)} != {len(expected)}"]
+        found = []
         for i, (a, e) in enumerate(zip(actual, expected)):
-            found += differences(a, e, f"{path}[{i}]", rtol, atol)
-    elif isinstance(expected, float) and isinstance(actual, (int, float)) and not isinstance(actual, bool):
-        if not math.isclose(actual, expected, rel_tol=rtol, abs_tol=atol):
-            found.append(f"{path}: {actual} != {expected}")
-    elif actual != expected:
-        found.append(f"{path}: {actual!r} != {expected!r}")
-    return found
+            found += _compare(a, e, f"{path}[{i}]", size, rtol, absolute)
+        return found
+    if key in GEOMETRY:
+        rtol, absolute = GEOMETRY_RTOL, GEOMETRY_RTOL * size
+    if isinstance(expected, float) and isinstance(actual, (int, float)) and not isinstance(actual, bool):
+        if not math.isclose(actual, expected, rel_tol=rtol, abs_tol=absolute):
+            return [f"{path}: {actual} != {expected}"]
+        return []
+    if key in COUNTS and isinstance(expected, int) and isinstance(actual, int) and not isinstance(actual, bool):
+        return [] if within_band(actual, expected) else [f"{path}: {actual} iterations, golden {expected} (outside the band)"]
+    if actual != expected or type(actual) is not type(expected):
+        return [f"{path}: {actual!r} != {expected!r}"]
+    return []

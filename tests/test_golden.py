@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 from pathlib import Path
 
@@ -16,9 +17,53 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_example_matches_its_golden_file(name):
     expected = json.loads((ROOT / "tests" / "golden" / f"{name}.json").read_text())
     actual = golden_document(ROOT / GOLDEN_CONFIGS[name])
-    # values that converge to zero are compared absolutely; everything else to 1e-6 relative
-    found = differences(actual, expected, rtol=1e-6, atol=1e-9)
+    # values to a tolerance, iteration counts within a band (see goldens.differences)
+    found = differences(actual, expected)
     assert not found, "\n".join(found[:20])
+
+
+def _golden(name):
+    return json.loads((ROOT / "tests" / "golden" / f"{name}.json").read_text())
+
+
+def test_the_golden_comparison_tolerates_round_off_and_a_few_iterations():
+    expected = _golden("example3_min_analytic_center")
+    actual = copy.deepcopy(expected)
+    grasp = actual["grasps"][0]
+    grasp["contacts"][1]["point"][2] *= 1 + 2e-6  # where a flat optimum stops moves in the 6th digit
+    grasp["quality"]["value"] *= 1 + 1e-7
+    grasp["metrics"]["epsilon_l2"] *= 1 + 3e-6
+    grasp["search"]["iterations"] += 3
+    actual["stats"]["iterations"] += 3
+    flow = actual["runs"][0]["flow"]
+    flow["iterations"] += 3
+    for key in ("value", "points", "coords"):
+        flow[key] = flow[key][:1] + flow[key][1:-1] + flow[key][-2:-1] * 3 + flow[key][-1:]
+    assert differences(actual, expected) == []
+
+
+@pytest.mark.parametrize(
+    "change, where",
+    [
+        (lambda d: d["grasps"][0]["quality"].update(value=d["grasps"][0]["quality"]["value"] * (1 + 1e-5)), ".quality.value"),
+        (lambda d: d["grasps"][0]["metrics"].update(fc_margin=d["grasps"][0]["metrics"]["fc_margin"] * 1.001), "fc_margin"),
+        (lambda d: d["grasps"][0]["contacts"][0]["point"].__setitem__(0, d["grasps"][0]["contacts"][0]["point"][0] + 1e-3), "point[0]"),
+        (lambda d: d["grasps"][0]["search"].update(iterations=2 * d["grasps"][0]["search"]["iterations"]), "search.iterations"),
+        (lambda d: d["grasps"][0]["search"].update(reason="max_iterations"), "search.reason"),
+        (lambda d: d["grasps"][0].update(force_closure=False), "force_closure"),
+        (lambda d: d["runs"][0]["flow"].update(value=d["runs"][0]["flow"]["value"][:5]), "flow.value"),
+        (lambda d: d["runs"][0]["flow"]["value"].__setitem__(-1, d["runs"][0]["flow"]["value"][-1] * 1.01), "flow.value[-1]"),
+        (lambda d: d["runs"][0]["phase_one"]["points"][0][0].__setitem__(0, 0.5), "phase_one.points[0]"),
+        (lambda d: d["stats"].update(failed_starts=1), "failed_starts"),
+        (lambda d: d["grasps"][0].pop("bounds"), "keys"),
+    ],
+)
+def test_the_golden_comparison_still_catches_real_changes(change, where):
+    expected = _golden("example3_min_analytic_center")
+    actual = copy.deepcopy(expected)
+    change(actual)
+    found = differences(actual, expected)
+    assert found and where in found[0], found
 
 
 def test_example4_golden_is_antipodal_and_example5_symmetric():
