@@ -348,15 +348,15 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT) -> Report:
         if not isinstance(grasp, dict):
             raise ResultFormatError(f"{where}: a grasp must be a mapping")
         reason = marked_uncertified(grasp)
-        if reason:
-            report.uncertified.append(f"{where} (rank {grasp.get('rank', index + 1)}): {reason}")
-            continue
         certificate = grasp.get("certificate") if isinstance(grasp.get("certificate"), dict) else {}
         try:
-            contacts = _contacts_of(grasp, job, frame, certificate, where)
-            failure = check_certificate(contacts, grasp, tolerances)
+            contacts = _contacts_of(grasp, job, frame, certificate, where)  # marked grasps too: unit normals
+            failure = "" if reason else check_certificate(contacts, grasp, tolerances)
         except CheckFailure as error:
             failure = str(error)
+        if reason and not failure:
+            report.uncertified.append(f"{where} (rank {grasp.get('rank', index + 1)}): {reason}")
+            continue
         report.checked += 1
         if failure:
             rank = grasp.get("rank", index + 1)

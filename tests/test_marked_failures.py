@@ -103,6 +103,10 @@ def test_an_unmarked_missing_certificate_still_fails_verify(files, monkeypatch):
     unexplained = json.loads(json.dumps(document))
     del unexplained["grasps"][1]["reasons"]
     assert not verify_result(unexplained).ok
+    moved = json.loads(json.dumps(document))
+    moved["grasps"][1]["contacts"][0]["normal"] = [2.0, 0.0, 0.0]  # a marked grasp's contacts are still read
+    report = verify_result(moved)
+    assert not report.ok and "normal is not a unit vector" in report.failure
 
 
 def test_a_failed_metric_is_null_with_its_reason_never_zero(files, monkeypatch):
