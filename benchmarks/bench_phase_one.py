@@ -37,8 +37,7 @@ JOBS = (
 
 def run_start_before(problem, index, sample, settings, record=True):
     """``run_start`` with the previous phase one (plain fc_margin, no sampling fallback)."""
-    plain = FlowSettings(settings.max_iterations, settings.tolerance, settings.max_step, settings.tolerances, sampling=False)
-    first, error = phase_one(problem, sample, plain, record, objective=registry.get("fc_margin"))
+    first, error = phase_one(problem, sample, settings, record, objective=registry.get("fc_margin"), sampling=False)
     if error:
         return StartResult(index, None, first, f"start {index}: {error}")
     return run_start(problem, index, sample if first is None else first.sample, settings, record)
@@ -58,15 +57,12 @@ def setup(config: Path, quality: str | None, starts: int):
 
 
 def phase_one_row(problem, settings, samples, variant: str):
-    if variant == "before":
-        settings = FlowSettings(settings.max_iterations, settings.tolerance, sampling=False)
-        objective = registry.get("fc_margin")
-    else:
-        objective = None
+    before = variant == "before"
+    objective = registry.get("fc_margin") if before else None
     began = time.perf_counter()
     needed, iterations, reasons = 0, 0, collections.Counter()
     for sample in samples:
-        flow, error = phase_one(problem, sample, settings, record=False, objective=objective)
+        flow, error = phase_one(problem, sample, settings, record=False, objective=objective, sampling=not before)
         if flow is not None:
             needed += 1
             iterations += flow.iterations

@@ -7,7 +7,7 @@ until the Armijo condition holds, so the loss decreases monotonically: the flow 
 method whatever the step rule proposes. Inner solves that fail at a trial point reject that trial
 point; a failure at the current point ends the flow with ``StopReason.FAILED``.
 
-A flow with a target (phase one) whose line search fails along the gradient is at a kink of its
+A flow with a target (phase one) and ``settings.sampling`` whose line search fails along the gradient is at a kink of its
 objective (a non-unique inner optimum, or an edge of a triangle mesh, where the surface's tangent
 plane and the normal field's derivative jump); one whose accepted step moves no contact by more
 than ``SAMPLING_RADII[0]`` of the object's size is crawling along a ridge (a kink the gradient runs
@@ -17,7 +17,9 @@ the negative of the shortest vector in the convex hull of the gradient and the g
 gradient projected onto the current tangent planes), with the same Armijo rule, for radii ``1e-3, 1e-5, 1e-7`` of the object's size (see :func:`sampled_descent`),
 and takes it when the line search failed, or when it decreases the loss more than the short step.
 At a kink the shortest vector is the steepest-descent direction of the nonsmooth function (it
-runs along the crease), so the flow moves on; where it is zero the point is stationary.
+runs along the crease), so the flow moves on. Where no sampled step is accepted, or after
+``SHORT_STEPS`` consecutive short steps (sampled ones included), the point is taken as a
+nonsmooth local optimum at the sampling's scale and the flow stops with ``line_search_failed``.
 """
 
 from __future__ import annotations
@@ -62,15 +64,16 @@ class FlowSettings:
         Largest displacement of one contact in one step, as a fraction of the object's size.
     tolerances : Tolerances
     sampling : bool
-        Whether a flow with a target retries a failed line search along the gradient-sampling
-        direction (module docstring; off only for comparisons).
+        Whether a flow with a target uses the gradient-sampling direction after a failed line
+        search or a short step (module docstring). The grasp planner's phase one switches it on
+        (:func:`graspplan.multistart.phase_one`); other flows keep the plain rule.
     """
 
     max_iterations: int = 500
     tolerance: float = 1e-9
     max_step: float = 0.25
     tolerances: Tolerances = DEFAULT
-    sampling: bool = True
+    sampling: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,6 +165,7 @@ def gradient_flow(
     sample = start
     remember(sample, sign * loss)
     step = None
+    short = 0  # consecutive short steps of a flow with a target (see SHORT_STEPS)
     max_move = settings.max_step * size
     for iteration in range(settings.max_iterations):
         if target is not None and sign * (evaluation.value - target) <= 0:
@@ -191,11 +195,14 @@ def gradient_flow(
         if target is not None and settings.sampling:
             if accepted is None:
                 accepted = sampled_descent(problem, sample, gradient, loss, settings)
-            elif np.sqrt(((accepted[0].points - sample.points) ** 2).sum(axis=1)).max() < SAMPLING_RADII[0] * size:
+            elif _longest_move(accepted[0], sample) < SAMPLING_RADII[0] * size:
                 # a short step: a ridge of the objective (a kink the gradient runs across)
                 alternative = sampled_descent(problem, sample, gradient, loss, settings)
                 if alternative is not None and alternative[1] < accepted[1]:
                     accepted = alternative
+            short = short + 1 if accepted is not None and _longest_move(accepted[0], sample) < SAMPLING_RADII[0] * size else 0
+            if short >= SHORT_STEPS:  # stationary at the sampling's scale: a nonsmooth local optimum
+                accepted = None
         if accepted is None:
             return finish(sample, evaluation, iteration, StopReason.LINE_SEARCH)
         trial, new_loss, new_gradient, new_evaluation = accepted
@@ -214,6 +221,13 @@ def gradient_flow(
 
 #: radii (fractions of the object's size) of the gradient-sampling fallback, largest first
 SAMPLING_RADII = (1e-3, 1e-5, 1e-7)
+#: a flow with a target stops (``line_search_failed``) after this many consecutive steps that move
+#: no contact by more than ``SAMPLING_RADII[0]`` of the size, the sampled direction included
+SHORT_STEPS = 10
+
+
+def _longest_move(trial: SurfaceSample, sample: SurfaceSample) -> float:
+    return float(np.sqrt(((trial.points - sample.points) ** 2).sum(axis=1)).max())
 
 
 def _tangent_axes(planes: np.ndarray) -> np.ndarray:

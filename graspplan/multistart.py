@@ -15,7 +15,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -77,14 +77,18 @@ def start_samples(problem: Problem, starts: int, seed: int, initial: SurfaceSamp
     return samples
 
 
-def phase_one(problem: Problem, sample: SurfaceSample, settings: FlowSettings, record: bool = True, objective=None):
+def phase_one(
+    problem: Problem, sample: SurfaceSample, settings: FlowSettings, record: bool = True, objective=None, sampling=True
+):
     """Lead a start into force closure when the problem's function needs it.
 
     Returns ``(phase_one, error)``: the phase-one flow (None when none was needed) and why the
     start failed (``""`` when it did not). The flow follows ``objective``, by default the floored
     margin (:class:`~graspplan.quality.margin.PhaseOneMargin` with ``PHASE_ONE_FLOOR``), and
-    hands over when it reaches ``PHASE_ONE_TARGET``, which is exactly when ``fc_margin`` does.
-    (``objective`` is for comparisons: ``benchmarks/bench_phase_one.py`` passes plain ``fc_margin``.)
+    hands over when it reaches ``PHASE_ONE_TARGET``, which is exactly when ``fc_margin`` does,
+    with the gradient-sampling fallback of :mod:`graspplan.flow` (``sampling``). (``objective``
+    and ``sampling=False`` are for comparisons: ``benchmarks/bench_phase_one.py`` runs plain
+    ``fc_margin`` without the fallback, the rule before.)
     """
     if not problem.quality.needs_force_closure:
         return None, ""
@@ -96,7 +100,7 @@ def phase_one(problem: Problem, sample: SurfaceSample, settings: FlowSettings, r
         return None, ""
     objective = PhaseOneMargin(PHASE_ONE_FLOOR) if objective is None else objective
     margin = Problem(problem.surface, objective, problem.template)
-    flow = gradient_flow(margin, sample, settings, target=PHASE_ONE_TARGET, record=record)
+    flow = gradient_flow(margin, sample, replace(settings, sampling=sampling), target=PHASE_ONE_TARGET, record=record)
     if flow.reason is not StopReason.TARGET:
         return flow, f"phase one did not reach force closure ({flow.reason.value})"
     return flow, ""

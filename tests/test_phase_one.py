@@ -79,8 +79,8 @@ def test_a_zero_margin_plateau_stalls_fc_margin_but_not_the_floored_margin():
     # start 23 of 64 of Example 2: the plain fc_margin flow ends where two fingers squeeze the
     # ellipsoid and the third is idle: fc_margin = 0 on an open set, zero gradient
     problem, samples = _example2()
-    settings = FlowSettings(100, 1e-9, sampling=False)
-    stalled, error = phase_one(problem, samples[23], settings, record=False, objective=fc_margin)
+    settings = FlowSettings(100, 1e-9)
+    stalled, error = phase_one(problem, samples[23], settings, record=False, objective=fc_margin, sampling=False)
     assert stalled.reason is StopReason.LINE_SEARCH and error
     contacts = problem.contacts(stalled.sample)
     plain = solve_margin(contacts)
@@ -133,9 +133,9 @@ def test_gradient_sampling_moves_along_a_kink():
     template = ContactTemplate((ContactModel.PCWF,), np.array([0.5]), np.array([0.0]), 1.0, (0,))
     problem = Problem(Sphere(1.0), _Crease(), template)
     start = problem.surface.at_coords(np.array([[0.0, np.pi / 2]]))  # on the crease p_z = 0
-    plain = gradient_flow(problem, start, FlowSettings(50, 1e-9, sampling=False), target=0.05, record=False)
+    plain = gradient_flow(problem, start, FlowSettings(50, 1e-9), target=0.05, record=False)
     assert plain.reason is StopReason.LINE_SEARCH and plain.iterations == 0
-    sampled = gradient_flow(problem, start, FlowSettings(50, 1e-9), target=0.05, record=False)
+    sampled = gradient_flow(problem, start, FlowSettings(50, 1e-9, sampling=True), target=0.05, record=False)
     assert sampled.reason is StopReason.TARGET and sampled.evaluation.value >= 0.05
     assert abs(sampled.sample.points[0, 2]) < 1e-3  # it moved along the crease
     loss, gradient, _ = problem.loss(start)
@@ -154,5 +154,5 @@ def test_sampling_returns_none_at_a_nonsmooth_maximum():
     template = ContactTemplate((ContactModel.PCWF,), np.array([0.5]), np.array([0.0]), 1.0, (0,))
     problem = Problem(Sphere(1.0), _Peak(), template)
     start = problem.surface.at_coords(np.array([[0.0, np.pi / 2]]))  # (0, 1, 0): the maximum
-    flow = gradient_flow(problem, start, FlowSettings(20, 1e-9), target=0.5, record=False)
+    flow = gradient_flow(problem, start, FlowSettings(20, 1e-9, sampling=True), target=0.5, record=False)
     assert flow.reason is StopReason.LINE_SEARCH
