@@ -156,3 +156,21 @@ def test_sampling_returns_none_at_a_nonsmooth_maximum():
     start = problem.surface.at_coords(np.array([[0.0, np.pi / 2]]))  # (0, 1, 0): the maximum
     flow = gradient_flow(problem, start, FlowSettings(20, 1e-9, sampling=True), target=0.5, record=False)
     assert flow.reason is StopReason.LINE_SEARCH
+
+
+@pytest.mark.slow
+def test_gear_starts_reach_force_closure_where_plain_fc_margin_stalled():
+    # the remeshed gear (22,856 triangles): with plain fc_margin 6 of these 12 starts stopped in
+    # phase one (zero plateau, or a contact on a triangle edge); bench_phase_one.py has all 32
+    config = ROOT / "configs" / "mesh_gearwheel.yaml"
+    job = load_job(config)
+    problem = build_problem(job, str(config), config.parent)
+    problem = Problem(problem.surface, quality.get("max_normal_force"), problem.template)
+    samples = start_samples(problem, 12, job.search.seed, initial_sample(job, problem.surface))
+    settings = FlowSettings(300, 1e-9)
+    before = [i for i, s in enumerate(samples) if phase_one(problem, s, settings, False, fc_margin, sampling=False)[1]]
+    assert before == [1, 2, 4, 7, 8, 9]
+    for i in before:
+        flow, error = phase_one(problem, samples[i], settings, record=False)
+        assert not error and flow.reason is StopReason.TARGET
+        assert solve_margin(problem.contacts(flow.sample)).value >= PHASE_ONE_TARGET
