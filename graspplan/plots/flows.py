@@ -105,7 +105,7 @@ def quality_figure(data: FlowTraces, width: int = 900, height: int = 420):
         axes = figure.add_subplot(1, 2, 1)
         _draw_series(axes, with_phase_one, lambda t: t.phase_one.values, lambda t: 0)
         axes.axhline(0.0, color="0.3", linewidth=0.8, linestyle="--")
-        _finish(axes, "phase one: into force closure", "floored fc_margin")  # docs/method.md, Phase one
+        _finish(axes, "phase one: into force closure", "fc_margin")
     axes = figure.add_subplot(1, panels, panels)
     _draw_series(axes, traces, lambda t: t.flow.values, _phase_one_length)
     _shade_phase_one(axes, data.traces)
