@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -63,6 +64,7 @@ def run_job(
         errors = "; ".join(r.error for r in results if r.error)[:500]
         raise SolverError(f"no start of {job.name} produced a grasp ({errors or 'every value was infinite'})")
     grasps = [grasp_of_start(problem, rank, result, job.output.bounds) for rank, result in enumerate(chosen, start=1)]
+    grasps = rerank(grasps, problem.quality.sense)
     failed = sum(1 for r in results if not r.ok)
     stats = {
         "starts": len(results),
@@ -104,7 +106,26 @@ def grasp_of_start(problem: Problem, rank: int, result: StartResult, brackets: s
     if result.phase_one is not None:
         search["phase_one_iterations"] = result.phase_one.iterations
     records = contact_records(sample.points, sample.normals, coords, problem.template, roles=roles)
-    return grasp_record(rank, problem.quality, evaluation.value, evaluation.reason, records, analysis, search)
+    value = evaluation.value
+    certified = analysis.metrics.get(problem.quality.name)
+    if isinstance(certified, float) and math.isfinite(certified) and abs(certified - value) > 1e-9 * abs(value):
+        # the reported value is the metric's, computed with its bracket (whose search from the
+        # inner polytope can find a worst direction the flow's evaluations missed)
+        search["flow_value"] = value
+        value = certified
+    return grasp_record(rank, problem.quality, value, evaluation.reason, records, analysis, search)
+
+
+def rerank(grasps: list, sense) -> list:
+    """Grasps in order of their reported quality values (stable), ranks renumbered, when a
+    reported value differs from its flow's (otherwise the search's ranking, ties included, stands)."""
+    if not any("flow_value" in grasp["search"] for grasp in grasps):
+        return grasps
+    sign = 1.0 if sense.value == "minimise" else -1.0
+    ordered = sorted(grasps, key=lambda g: sign * g["quality"]["value"])
+    for rank, grasp in enumerate(ordered, start=1):
+        grasp["rank"] = rank
+    return ordered
 
 
 def _run_record(result: StartResult) -> dict:
