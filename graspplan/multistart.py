@@ -114,8 +114,28 @@ def run_start(problem: Problem, index: int, sample: SurfaceSample, settings: Flo
     if first is not None:
         sample = first.sample
     flow = gradient_flow(problem, sample, settings, record=record)
+    for _ in range(RECHECKS):
+        if flow.reason is StopReason.FAILED or flow.evaluation is None:
+            break
+        if not problem.quality.recheck(problem.contacts(flow.sample), flow.evaluation):
+            break
+        flow = continued(flow, gradient_flow(problem, flow.sample, settings, record=record))
     error = f"start {index}: {flow.message}" if flow.reason is StopReason.FAILED else ""
     return StartResult(index, flow, first, error)
+
+
+#: times a flow is continued after its end point's recheck found its value wrong
+RECHECKS = 3
+
+
+def continued(first: FlowResult, second: FlowResult) -> FlowResult:
+    """One flow made of two: the second continues from the first's end (histories joined, the
+    shared iterate once)."""
+    history = {}
+    for key, values in second.history.items():
+        if key in first.history:
+            history[key] = np.concatenate([first.history[key], values[1:]])
+    return FlowResult(second.sample, second.evaluation, first.iterations + second.iterations, second.reason, second.message, history)
 
 
 # -- parallel execution ------------------------------------------------------------------------

@@ -82,12 +82,12 @@ def test_example4_golden_is_antipodal_and_example5_symmetric():
 
 def test_reported_quality_is_the_certified_metric():
     """A grasp's quality value is its metric (computed with the bracket); where the flow's own
-    evaluation differed (Example 2: a worst direction the flow missed) it is kept as flow_value,
-    and the grasps stay in order of the reported values."""
+    evaluation differed it is kept as flow_value, and the grasps stay in order of the reported
+    values; the flows' rechecks keep the two close (1e-3: L2's bracket search sees further)."""
     from graspplan.optimize import rerank
     from graspplan.quality.base import Sense
 
-    corrected = 0
+    corrected = 0  # grasps whose flow value was corrected
     for name in ("example1_max_transfer", "example2_max_normal_force", "example5_symmetric"):
         document = _golden(name)
         for grasp in document["grasps"]:
@@ -97,10 +97,10 @@ def test_reported_quality_is_the_certified_metric():
             if "flow_value" in grasp["search"]:
                 corrected += 1
                 assert grasp["search"]["flow_value"] != quality["value"]
+                assert grasp["search"]["flow_value"] == pytest.approx(quality["value"], rel=1e-3)
         sign = 1 if document["grasps"][0]["quality"]["sense"] == "minimise" else -1
         values = [sign * g["quality"]["value"] for g in document["grasps"]]
         assert values == sorted(values)
-    assert corrected >= 1  # Example 2's best grasp
     grasps = [{"rank": 1, "quality": {"value": 2.0}, "search": {"flow_value": 1.0}}, {"rank": 2, "quality": {"value": 1.5}, "search": {}}]
     assert [g["quality"]["value"] for g in rerank(grasps, Sense.MINIMISE)] == [1.5, 2.0]
     assert [g["rank"] for g in grasps] == [2, 1]

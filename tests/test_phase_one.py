@@ -174,3 +174,33 @@ def test_gear_starts_reach_force_closure_where_plain_fc_margin_stalled():
         flow, error = phase_one(problem, samples[i], settings, record=False)
         assert not error and flow.reason is StopReason.TARGET
         assert solve_margin(problem.contacts(flow.sample)).value >= PHASE_ONE_TARGET
+
+
+def test_a_flow_is_continued_when_its_end_point_recheck_finds_a_lower_worst_direction():
+    """Example 2's flow ends where its searches missed a worst direction: the recheck's thorough
+    search finds it, the flow goes on from there, and the value it then reports agrees with the
+    certified (bracketed) value of the reported grasp."""
+    from graspplan.flow import FlowSettings, gradient_flow
+    from graspplan.multistart import continued, run_start
+    from graspplan.problem import build_problem, initial_sample
+    from graspplan.spec import load_job
+
+    config = ROOT / "configs" / "example2_max_normal_force.yaml"
+    job = load_job(config)
+    problem = build_problem(job, str(config))
+    start = initial_sample(job, problem.surface)
+    settings = FlowSettings(max_iterations=job.search.max_iterations)
+    plain = gradient_flow(problem, start, settings)
+    contacts = problem.contacts(plain.sample)
+    certified = problem.quality.evaluate(contacts, gradient=False, bounds=True).value
+    assert certified > plain.evaluation.value * (1 + 1e-3)  # the flow's value was optimistic
+    assert problem.quality.recheck(contacts, plain.evaluation)
+    result = run_start(problem, 0, start, settings)
+    assert result.flow.iterations > plain.iterations
+    assert len(result.flow.history["value"]) == result.flow.iterations + 1
+    final = problem.quality.evaluate(problem.contacts(result.flow.sample), gradient=False, bounds=True).value
+    assert final == pytest.approx(result.flow.evaluation.value, rel=1e-5)
+    assert final < certified  # a better grasp than the one the plain flow reported
+    joined = continued(plain, plain)
+    assert joined.iterations == 2 * plain.iterations
+    assert len(joined.history["value"]) == 2 * plain.iterations + 1

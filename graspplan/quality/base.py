@@ -93,6 +93,12 @@ class QualityFunction:
         """
         raise NotImplementedError
 
+    def recheck(self, contacts: ContactSet, evaluation: Evaluation) -> bool:
+        """After a flow ends at ``contacts`` with ``evaluation``: True when a more thorough
+        evaluation found the value the flow saw to be wrong and the function now knows better
+        (the flow is then continued from there). Closed forms and convex inner problems: never."""
+        return False
+
     def loss_sign(self) -> float:
         """+1 for functions to minimise, -1 for functions to maximise."""
         return 1.0 if self.sense is Sense.MINIMISE else -1.0

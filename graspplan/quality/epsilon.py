@@ -31,6 +31,8 @@ from .support import Budget, SupportFunction
 from .worst_direction import worst_direction
 
 WARM_RADIUS = 0.05  # warm start from the last d* when no contact moved more than 5 % of the size
+RECHECK = 12  # seeds raced by the search that checks a flow's end (and apex seeds)
+RECHECK_FINALISTS = 4
 NOT_CLOSED = "not force closure: a wrench direction the grasp cannot resist exists"
 METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (compiled interior point, L1 Newton polish; Clarabel for L2)"
 BOUNDS_METHOD = "lower: inradius of the convex hull of support points (inner polytope, Qhull); upper: h(d*)"
@@ -94,6 +96,22 @@ class Epsilon(QualityFunction):
         if float(np.abs(points - contacts.points).max()) > WARM_RADIUS * size:
             return None
         return direction[None, :]
+
+    def recheck(self, contacts: ContactSet, evaluation) -> bool:
+        """A thorough search (``RECHECK`` seeds raced, as many apex seeds, and the warm start):
+        True when it finds a worst direction lower than the flow's ``evaluation`` saw by more
+        than 1e-9 relative; that direction becomes the warm start of the continued flow."""
+        seen = evaluation.details.get(f"epsilon_{self.budget.value}", evaluation.value) if evaluation.details else evaluation.value
+        if not (np.isfinite(seen) and seen > 0):
+            return False
+        support = SupportFunction(contacts, self.budget)
+        thorough = worst_direction(
+            support, starts=self._starts(contacts), refinements=RECHECK, finalists=RECHECK_FINALISTS, apex_racers=RECHECK
+        )
+        if not thorough.value < seen * (1.0 - 1e-9):
+            return False
+        self._previous = (np.array(contacts.points), thorough.direction)
+        return True
 
     def solve(self, contacts: ContactSet, bounds: bool | None = None):
         """``(r, support, worst, details)`` with details JSON-ready (bracket when asked for).

@@ -318,7 +318,9 @@ def _race(support: SupportFunction, seeds, trial_steps: int, finalists: int):
     return best, total
 
 
-def worst_direction(support: SupportFunction, starts=None, refinements: int = 4, trial_steps: int = 3, finalists: int = 1) -> WorstDirection:
+def worst_direction(
+    support: SupportFunction, starts=None, refinements: int = 4, trial_steps: int = 3, finalists: int = 1, apex_racers: int | None = None
+) -> WorstDirection:
     """Minimise h over the unit sphere: screening of seed directions, then local refinement.
 
     Reference path: the best screened seed is refined fully; the next ``refinements - 1``
@@ -348,7 +350,8 @@ def worst_direction(support: SupportFunction, starts=None, refinements: int = 4,
         return WorstDirection(0.0, d, np.zeros(support.G.shape[1]), 0, 0.0)
     apex_start = len(seeds) - len(support.cache["apex"])
     chosen = []
-    for pool, count in ((order[order < apex_start], refinements), (order[order >= apex_start], APEX_RACERS)):
+    apex_count = APEX_RACERS if apex_racers is None else apex_racers
+    for pool, count in ((order[order < apex_start], refinements), (order[order >= apex_start], apex_count)):
         picked = 0
         for index in pool:
             if picked >= count:
