@@ -114,18 +114,30 @@ def run_start(problem: Problem, index: int, sample: SurfaceSample, settings: Flo
     if first is not None:
         sample = first.sample
     flow = gradient_flow(problem, sample, settings, record=record)
-    for _ in range(RECHECKS):
-        if flow.reason is StopReason.FAILED or flow.evaluation is None:
-            break
-        if not problem.quality.recheck(problem.contacts(flow.sample), flow.evaluation):
-            break
-        flow = continued(flow, gradient_flow(problem, flow.sample, settings, record=record))
     error = f"start {index}: {flow.message}" if flow.reason is StopReason.FAILED else ""
     return StartResult(index, flow, first, error)
 
 
 #: times a flow is continued after its end point's recheck found its value wrong
 RECHECKS = 3
+
+
+def rechecked(problem: Problem, result: StartResult, settings: FlowSettings, record: bool = True) -> StartResult:
+    """A chosen start's flow, continued while the quality function's recheck of its end point
+    (a more thorough inner search, :meth:`QualityFunction.recheck`) finds the flow's value wrong:
+    for the grasps that are reported (a recheck costs a few milliseconds; a continued flow, its
+    iterations)."""
+    flow = result.flow
+    for _ in range(RECHECKS):
+        if flow is None or flow.reason is StopReason.FAILED or flow.evaluation is None:
+            break
+        if not problem.quality.recheck(problem.contacts(flow.sample), flow.evaluation):
+            break
+        flow = continued(flow, gradient_flow(problem, flow.sample, settings, record=record))
+    if flow is result.flow:
+        return result
+    error = f"start {result.start}: {flow.message}" if flow.reason is StopReason.FAILED else ""
+    return StartResult(result.start, flow, result.phase_one, error)
 
 
 def continued(first: FlowResult, second: FlowResult) -> FlowResult:

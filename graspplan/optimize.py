@@ -10,7 +10,7 @@ from pathlib import Path
 from .analysis import analyse
 from .errors import SolverError
 from .flow import FlowSettings
-from .multistart import StartResult, distinct_ranked, run_starts, start_samples
+from .multistart import StartResult, distinct_ranked, rechecked, run_starts, start_samples
 from .problem import Problem, build_problem, initial_sample
 from .result import contact_records, grasp_record, result_document
 from .spec import Job, job_to_dict
@@ -63,6 +63,9 @@ def run_job(
     if not chosen:
         errors = "; ".join(r.error for r in results if r.error)[:500]
         raise SolverError(f"no start of {job.name} produced a grasp ({errors or 'every value was infinite'})")
+    chosen = [rechecked(problem, result, settings, record) for result in chosen]
+    continued = {result.start: result for result in chosen}
+    results = [continued.get(result.start, result) for result in results]  # runs and plots show the whole flow
     grasps = [grasp_of_start(problem, rank, result, job.output.bounds) for rank, result in enumerate(chosen, start=1)]
     grasps = rerank(grasps, problem.quality.sense)
     failed = sum(1 for r in results if not r.ok)

@@ -178,10 +178,10 @@ def test_gear_starts_reach_force_closure_where_plain_fc_margin_stalled():
 
 def test_a_flow_is_continued_when_its_end_point_recheck_finds_a_lower_worst_direction():
     """Example 2's flow ends where its searches missed a worst direction: the recheck's thorough
-    search finds it, the flow goes on from there, and the value it then reports agrees with the
-    certified (bracketed) value of the reported grasp."""
+    search (run for the chosen grasps) finds it, the flow goes on from there, and the value it
+    then reports agrees with the certified (bracketed) value of the reported grasp."""
     from graspplan.flow import FlowSettings, gradient_flow
-    from graspplan.multistart import continued, run_start
+    from graspplan.multistart import continued, rechecked, run_start
     from graspplan.problem import build_problem, initial_sample
     from graspplan.spec import load_job
 
@@ -195,7 +195,9 @@ def test_a_flow_is_continued_when_its_end_point_recheck_finds_a_lower_worst_dire
     certified = problem.quality.evaluate(contacts, gradient=False, bounds=True).value
     assert certified > plain.evaluation.value * (1 + 1e-3)  # the flow's value was optimistic
     assert problem.quality.recheck(contacts, plain.evaluation)
-    result = run_start(problem, 0, start, settings)
+    first = run_start(problem, 0, start, settings)
+    assert first.flow.iterations == plain.iterations  # run_start itself does not recheck
+    result = rechecked(problem, first, settings)
     assert result.flow.iterations > plain.iterations
     assert len(result.flow.history["value"]) == result.flow.iterations + 1
     final = problem.quality.evaluate(problem.contacts(result.flow.sample), gradient=False, bounds=True).value
