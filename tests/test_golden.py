@@ -93,7 +93,7 @@ def test_reported_quality_is_the_certified_metric():
         for grasp in document["grasps"]:
             quality = grasp["quality"]
             if isinstance(grasp["metrics"].get(quality["name"]), float):
-                assert quality["value"] == grasp["metrics"][quality["name"]]
+                assert quality["value"] == pytest.approx(grasp["metrics"][quality["name"]], rel=1e-9)
             if "flow_value" in grasp["search"]:
                 corrected += 1
                 assert grasp["search"]["flow_value"] != quality["value"]

@@ -32,6 +32,7 @@ from .worst_direction import worst_direction
 
 WARM_RADIUS = 0.05  # warm start from the last d* when no contact moved more than 5 % of the size
 RECHECK = 12  # seeds raced by the search that checks a flow's end (and apex seeds)
+MEMORY = 3  # worst directions remembered along a flow, each raced at every evaluation
 RECHECK_FINALISTS = 4
 NOT_CLOSED = "not force closure: a wrench direction the grasp cannot resist exists"
 METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (compiled interior point, L1 Newton polish; Clarabel for L2)"
@@ -85,22 +86,36 @@ class Epsilon(QualityFunction):
         self._previous = None  # (points, d*) of the last call, the warm start of the next
 
     def _starts(self, contacts: ContactSet):
-        """The previous worst direction, when the contacts moved little since (a flow's next
-        iterate or line-search trial), else None: a new start does not inherit it."""
+        """The remembered worst directions (newest first), when the contacts moved little since
+        the last call (a flow's next iterate or line-search trial), else None: a new start does
+        not inherit them."""
         if not self.warm_start or self._previous is None:
             return None
-        points, direction = self._previous
+        points, directions = self._previous
         if points.shape != contacts.points.shape:
             return None
         size = max(float(np.abs(contacts.points).max()), 1e-300)
         if float(np.abs(points - contacts.points).max()) > WARM_RADIUS * size:
             return None
-        return direction[None, :]
+        return directions
+
+    def _remember(self, contacts: ContactSet, direction: np.ndarray, starts) -> None:
+        """Keep ``direction`` and up to ``MEMORY - 1`` older, mutually distinct ones: along a
+        flow every basin once found stays watched (near a max-min optimum several are nearly
+        tied, and a flow that loses one of them overshoots into it)."""
+        kept = [direction]
+        for other in starts if starts is not None else ():
+            if len(kept) >= MEMORY:
+                break
+            if all(other @ known < np.cos(0.05) for known in kept):
+                kept.append(other)
+        self._previous = (np.array(contacts.points), np.array(kept))
 
     def recheck(self, contacts: ContactSet, evaluation) -> bool:
-        """A thorough search (``RECHECK`` seeds raced, as many apex seeds, and the warm start):
-        True when it finds a worst direction lower than the flow's ``evaluation`` saw by more
-        than 1e-9 relative; that direction becomes the warm start of the continued flow."""
+        """The certified solve (with the bracket, whose search starts from the inner polytope's
+        nearest facets and from a wider race): True when it finds a worst direction lower than
+        the flow's ``evaluation`` saw by more than 1e-9 relative; that direction becomes the warm
+        start of the continued flow."""
         seen = evaluation.details.get(f"epsilon_{self.budget.value}", evaluation.value) if evaluation.details else evaluation.value
         if not (np.isfinite(seen) and seen > 0):
             return False
@@ -108,9 +123,10 @@ class Epsilon(QualityFunction):
         thorough = worst_direction(
             support, starts=self._starts(contacts), refinements=RECHECK, finalists=RECHECK_FINALISTS, apex_racers=RECHECK
         )
-        if not thorough.value < seen * (1.0 - 1e-9):
+        worst = bracket(support, thorough, self.tolerance).worst
+        if not worst.value < seen * (1.0 - 1e-9):
             return False
-        self._previous = (np.array(contacts.points), thorough.direction)
+        self._remember(contacts, worst.direction, self._starts(contacts))
         return True
 
     def solve(self, contacts: ContactSet, bounds: bool | None = None):
@@ -133,9 +149,10 @@ class Epsilon(QualityFunction):
 
     def _solve(self, contacts: ContactSet, certified: bool):
         support = SupportFunction(contacts, self.budget)
-        worst = worst_direction(support, starts=self._starts(contacts))
+        starts = self._starts(contacts)
+        worst = worst_direction(support, starts=starts)
         if worst.value > 0:
-            self._previous = (np.array(contacts.points), worst.direction)
+            self._remember(contacts, worst.direction, starts)
         details = {"budget": self.budget.value, "method": METHOD, "steps": worst.steps}
         if certified:
             interval = bracket(support, worst, self.tolerance)

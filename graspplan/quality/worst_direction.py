@@ -349,9 +349,10 @@ def worst_direction(
         d = seeds[order[0]]
         return WorstDirection(0.0, d, np.zeros(support.G.shape[1]), 0, 0.0)
     apex_start = len(seeds) - len(support.cache["apex"])
-    chosen = []
+    warm = 0 if starts is None else len(np.atleast_2d(starts))
+    chosen = [index for index in range(warm) if values[index] > 0]  # warm starts are always raced
     apex_count = APEX_RACERS if apex_racers is None else apex_racers
-    for pool, count in ((order[order < apex_start], refinements), (order[order >= apex_start], apex_count)):
+    for pool, count in ((order[(order >= warm) & (order < apex_start)], refinements), (order[order >= apex_start], apex_count)):
         picked = 0
         for index in pool:
             if picked >= count:
