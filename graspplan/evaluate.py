@@ -20,8 +20,8 @@ from . import quality as quality_registry
 from .analysis import analyse, applicable_metrics
 from .errors import SpecError
 from .problem import ContactTemplate, build_problem
-from .result import contact_records, result_document
-from .spec import Job, job_to_dict
+from .result import contact_records, job_and_frame, result_document
+from .spec import Job
 
 #: keys a contact entry may carry (those of a result file's contacts are read past)
 _CONTACT_KEYS = {"point", "normal", "coords", "model", "mu", "torsion_mu", "role"}
@@ -174,13 +174,7 @@ def evaluate_job(job: Job, contacts_path, file: str = "<job>", base_dir: Path | 
         if analysis.reasons:
             record["reasons"] = analysis.reasons
         grasps.append(record)
-    job_record = job_to_dict(job)
-    job_record["torque_scale"] = problem.template.torque_scale
-    frame = {
-        "center_of_mass": surface.center_of_mass,
-        "torque_scale": problem.template.torque_scale,
-        "size": surface.size,
-    }
+    job_record, frame = job_and_frame(job, problem)
     stats = {"grasps": len(grasps), "seconds": round(time.perf_counter() - began, 3)}
     return result_document(job_record, grasps, stats, frame)
 

@@ -12,8 +12,8 @@ from .errors import SolverError
 from .flow import FlowSettings
 from .multistart import StartResult, distinct_ranked, rechecked, run_starts, start_samples
 from .problem import Problem, build_problem, initial_sample
-from .result import contact_records, grasp_record, result_document
-from .spec import Job, job_to_dict
+from .result import contact_records, grasp_record, job_and_frame, result_document
+from .spec import Job
 from .tolerances import DEFAULT, Tolerances
 
 
@@ -64,10 +64,10 @@ def run_job(
         errors = "; ".join(r.error for r in results if r.error)[:500]
         raise SolverError(f"no start of {job.name} produced a grasp ({errors or 'every value was infinite'})")
     chosen = [rechecked(problem, result, settings, record) for result in chosen]
-    continued = {result.start: result for result in chosen}
-    results = [continued.get(result.start, result) for result in results]  # runs and plots show the whole flow
+    by_start = {result.start: result for result in chosen}
+    results = [by_start.get(result.start, result) for result in results]  # runs and plots show the whole flow
     grasps = [grasp_of_start(problem, rank, result, job.output.bounds) for rank, result in enumerate(chosen, start=1)]
-    grasps = rerank(grasps, problem.quality.sense)
+    grasps = rerank(grasps, problem.quality)
     failed = sum(1 for r in results if not r.ok)
     stats = {
         "starts": len(results),
@@ -75,20 +75,10 @@ def run_job(
         "iterations": sum(r.iterations for r in results),
         "seconds": round(time.perf_counter() - began, 3),
     }
-    frame = {
-        "center_of_mass": problem.surface.center_of_mass,
-        "torque_scale": problem.template.torque_scale,
-        "size": problem.surface.size,
-    }
     runs = [_run_record(r) for r in results] if write_runs else None
-    document = result_document(_job_record(job, problem), grasps, stats, frame, runs)
+    record, frame = job_and_frame(job, problem)
+    document = result_document(record, grasps, stats, frame, runs)
     return JobRun(document, problem, results, chosen)
-
-
-def _job_record(job: Job, problem: Problem) -> dict:
-    record = job_to_dict(job)
-    record["torque_scale"] = problem.template.torque_scale
-    return record
 
 
 def grasp_of_start(problem: Problem, rank: int, result: StartResult, brackets: str = "epsilon_l1", roles=None) -> dict:
@@ -119,12 +109,12 @@ def grasp_of_start(problem: Problem, rank: int, result: StartResult, brackets: s
     return grasp_record(rank, problem.quality, value, evaluation.reason, records, analysis, search)
 
 
-def rerank(grasps: list, sense) -> list:
+def rerank(grasps: list, quality) -> list:
     """Grasps in order of their reported quality values (stable), ranks renumbered, when a
     reported value differs from its flow's (otherwise the search's ranking, ties included, stands)."""
     if not any("flow_value" in grasp["search"] for grasp in grasps):
         return grasps
-    sign = 1.0 if sense.value == "minimise" else -1.0
+    sign = quality.loss_sign()
     ordered = sorted(grasps, key=lambda g: sign * g["quality"]["value"])
     for rank, grasp in enumerate(ordered, start=1):
         grasp["rank"] = rank

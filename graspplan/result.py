@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .spec import job_to_dict
+
 SCHEMA = "graspplan.result/1"
 DIGITS = 12
 
@@ -135,6 +137,19 @@ def grasp_record(rank: int, quality, value: float, reason: str, contacts: list, 
     if analysis.reasons:
         record["reasons"] = analysis.reasons
     return record
+
+
+def job_and_frame(job, problem) -> tuple:
+    """The result's ``job`` (the job as understood, with the torque scale used) and ``frame``
+    (centre of mass, torque scale, size) for a job run on ``problem``."""
+    record = job_to_dict(job)
+    record["torque_scale"] = problem.template.torque_scale
+    frame = {
+        "center_of_mass": problem.surface.center_of_mass,
+        "torque_scale": problem.template.torque_scale,
+        "size": problem.surface.size,
+    }
+    return record, frame
 
 
 def result_document(job: dict, grasps: list, stats: dict, frame: dict | None = None, runs: list | None = None) -> dict:

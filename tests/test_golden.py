@@ -85,9 +85,8 @@ def test_reported_quality_is_the_certified_metric():
     evaluation differed it is kept as flow_value, and the grasps stay in order of the reported
     values; the flows' rechecks keep the two close (1e-3: L2's bracket search sees further)."""
     from graspplan.optimize import rerank
-    from graspplan.quality.base import Sense
+    from graspplan import quality as registry
 
-    corrected = 0  # grasps whose flow value was corrected
     for name in ("example1_max_transfer", "example2_max_normal_force", "example5_symmetric"):
         document = _golden(name)
         for grasp in document["grasps"]:
@@ -95,12 +94,11 @@ def test_reported_quality_is_the_certified_metric():
             if isinstance(grasp["metrics"].get(quality["name"]), float):
                 assert quality["value"] == pytest.approx(grasp["metrics"][quality["name"]], rel=1e-9)
             if "flow_value" in grasp["search"]:
-                corrected += 1
                 assert grasp["search"]["flow_value"] != quality["value"]
                 assert grasp["search"]["flow_value"] == pytest.approx(quality["value"], rel=1e-3)
         sign = 1 if document["grasps"][0]["quality"]["sense"] == "minimise" else -1
         values = [sign * g["quality"]["value"] for g in document["grasps"]]
         assert values == sorted(values)
     grasps = [{"rank": 1, "quality": {"value": 2.0}, "search": {"flow_value": 1.0}}, {"rank": 2, "quality": {"value": 1.5}, "search": {}}]
-    assert [g["quality"]["value"] for g in rerank(grasps, Sense.MINIMISE)] == [1.5, 2.0]
+    assert [g["quality"]["value"] for g in rerank(grasps, registry.get("max_normal_force"))] == [1.5, 2.0]
     assert [g["rank"] for g in grasps] == [2, 1]

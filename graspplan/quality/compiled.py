@@ -901,7 +901,10 @@ def polish(a, M, rows, d, lam):
 
     Returns
     -------
-    ok : bool
+    code : int
+        1 polished; 0 h <= 0 at d; -1 Newton did not converge; -2 an inactive contact rises
+        above h; -3 worse than, or too far from, d; -4 no positive multiplier; -5 the structure
+        kept changing. Only with 1 are the other outputs the polished ones.
     d : (6,) float
     h : float
     lam : (k,) float

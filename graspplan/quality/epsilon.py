@@ -173,11 +173,32 @@ class Epsilon(QualityFunction):
         grad_p, grad_n = epsilon_gradient(contacts, support, worst.direction, worst.force)
         return r, grad_p, grad_n, details
 
+    #: the value outside force closure
+    outside = 0.0
+    #: g1, g2: the value is a function of r (:meth:`of_radius`); details also keep r and its bracket
+    transformed = False
+
+    def of_radius(self, r: float):
+        """The function's value at radius r > 0 and its derivative in r."""
+        return r, 1.0
+
+    def bracket_of(self, lower: float, upper: float) -> list:
+        """The value's bracket from r's."""
+        return [lower, upper]
+
     def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool | None = None) -> Evaluation:
         r, grad_p, grad_n, details = self.radius(contacts, gradient, bounds)
+        if self.transformed:
+            details[f"epsilon_{self.budget.value}"] = r
+            if "bounds" in details:
+                details["epsilon_bounds"] = details["bounds"]
+                details["bounds"] = self.bracket_of(*details["bounds"])
         if r <= 0:
-            return Evaluation(0.0, feasible=False, reason=NOT_CLOSED, details=details)
-        return Evaluation(r, grad_p, grad_n, details=details)
+            return Evaluation(self.outside, feasible=False, reason=NOT_CLOSED, details=details)
+        value, slope = self.of_radius(r)
+        if grad_p is None:
+            return Evaluation(value, details=details)
+        return Evaluation(value, slope * grad_p, slope * grad_n, details=details)
 
 
 @register
@@ -210,18 +231,13 @@ class MaxTransfer(Epsilon):
 
     name = "max_transfer"
     budget = Budget.L2
+    transformed = True
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool | None = None) -> Evaluation:
-        r, grad_p, grad_n, details = self.radius(contacts, gradient, bounds)
-        details["epsilon_l2"] = r
-        if "bounds" in details:
-            details["epsilon_bounds"] = details["bounds"]
-            details["bounds"] = [details["bounds"][0] ** 2, details["bounds"][1] ** 2]
-        if r <= 0:
-            return Evaluation(0.0, feasible=False, reason=NOT_CLOSED, details=details)
-        if grad_p is None:
-            return Evaluation(r * r, details=details)
-        return Evaluation(r * r, 2.0 * r * grad_p, 2.0 * r * grad_n, details=details)
+    def of_radius(self, r: float):
+        return r * r, 2.0 * r
+
+    def bracket_of(self, lower: float, upper: float) -> list:
+        return [lower**2, upper**2]
 
 
 @register
@@ -231,20 +247,14 @@ class MaxNormalForce(Epsilon):
     name = "max_normal_force"
     sense = Sense.MINIMISE
     budget = Budget.L1
+    transformed = True
+    outside = float("inf")
 
-    def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool | None = None) -> Evaluation:
-        r, grad_p, grad_n, details = self.radius(contacts, gradient, bounds)
-        details["epsilon_l1"] = r
-        if "bounds" in details:
-            lower, upper = details["bounds"]
-            details["epsilon_bounds"] = [lower, upper]
-            details["bounds"] = [1.0 / upper if upper > 0 else float("inf"), 1.0 / lower if lower > 0 else float("inf")]
-        if r <= 0:
-            return Evaluation(float("inf"), feasible=False, reason=NOT_CLOSED, details=details)
-        if grad_p is None:
-            return Evaluation(1.0 / r, details=details)
-        scale = -1.0 / (r * r)
-        return Evaluation(1.0 / r, scale * grad_p, scale * grad_n, details=details)
+    def of_radius(self, r: float):
+        return 1.0 / r, -1.0 / (r * r)
+
+    def bracket_of(self, lower: float, upper: float) -> list:
+        return [1.0 / upper if upper > 0 else float("inf"), 1.0 / lower if lower > 0 else float("inf")]
 
 
 @register

@@ -319,6 +319,18 @@ def margin_gradient(contacts: ContactSet, solution: MarginSolution):
     return grad_p, grad_n
 
 
+def margin_evaluation(contacts: ContactSet, solution: MarginSolution, gradient: bool, details: dict) -> Evaluation:
+    """The Evaluation of a margin solve: -inf (infeasible, with the reason) when no internal
+    force exists, else the value and, with ``gradient``, its gradient."""
+    if solution.status == MarginStatus.NO_INTERNAL_FORCE:
+        reason = "no internal force with a positive total normal force (xi lies in the row space of G)"
+        return Evaluation(-np.inf, feasible=False, reason=reason, details=details)
+    if not gradient:
+        return Evaluation(solution.value, details=details)
+    grad_p, grad_n = margin_gradient(contacts, solution)
+    return Evaluation(solution.value, grad_p, grad_n, details=details)
+
+
 @register
 class ForceClosureMargin(QualityFunction):
     """``fc_margin``: the signed force-closure margin (maximise). Force closure is ``m > 0`` with
@@ -337,13 +349,7 @@ class ForceClosureMargin(QualityFunction):
             "status": solution.status,
             "sigma_min": solution.sigma_min,
         }
-        if solution.status == MarginStatus.NO_INTERNAL_FORCE:
-            reason = "no internal force with a positive total normal force (xi lies in the row space of G)"
-            return Evaluation(-np.inf, feasible=False, reason=reason, details=details)
-        if not gradient:
-            return Evaluation(solution.value, details=details)
-        grad_p, grad_n = margin_gradient(contacts, solution)
-        return Evaluation(solution.value, grad_p, grad_n, details=details)
+        return margin_evaluation(contacts, solution, gradient, details)
 
 
 class PhaseOneMargin(QualityFunction):
@@ -362,11 +368,4 @@ class PhaseOneMargin(QualityFunction):
 
     def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
         solution = solve_margin(contacts, self.tolerances, self.floor)
-        details = {"status": solution.status, "shift": solution.shift}
-        if solution.status == MarginStatus.NO_INTERNAL_FORCE:
-            reason = "no internal force with a positive total normal force (xi lies in the row space of G)"
-            return Evaluation(-np.inf, feasible=False, reason=reason, details=details)
-        if not gradient:
-            return Evaluation(solution.value, details=details)
-        grad_p, grad_n = margin_gradient(contacts, solution)
-        return Evaluation(solution.value, grad_p, grad_n, details=details)
+        return margin_evaluation(contacts, solution, gradient, {"status": solution.status, "shift": solution.shift})

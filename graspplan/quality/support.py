@@ -86,6 +86,7 @@ class SupportFunction:
         self._l2_codes = None
         if self.budget is Budget.L2 and all(m in codes for m in contacts.models):
             self._l2_codes = np.array([codes[m] for m in contacts.models], dtype=np.int64)
+            self._l2_frame = (np.ascontiguousarray(nu), np.asarray(offsets, dtype=np.int64))  # inward normals, offsets
 
     # -- per-contact slice supports ------------------------------------------------------------
     def raw(self, D: np.ndarray):
@@ -132,8 +133,7 @@ class SupportFunction:
         D = np.atleast_2d(D)
         if self.budget is Budget.L2:
             if self._l2_codes is not None:
-                nu = -self.contacts.normals
-                offsets = np.asarray(self.contacts.offsets, dtype=np.int64)
+                nu, offsets = self._l2_frame
                 return compiled.l2_values(self.G, nu, self.contacts.mu, self._l2_codes, offsets, np.ascontiguousarray(D, dtype=float))
             return np.linalg.norm(project_batch(self.contacts, D @ self.G), axis=1)
         sigma = np.maximum(self.raw(D)[0], 0.0)

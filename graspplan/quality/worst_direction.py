@@ -219,6 +219,14 @@ def kernel_data(support: SupportFunction) -> KernelData:
 #: relative duality gap of the compiled tangent-plane steps; the L1 Newton polish then takes the
 #: value to rounding, and LINF ends with a reference (Clarabel) step
 COMPILED_GAP = 1e-6
+#: the compiled path is used for L1 and LINF (False: every solve takes the reference path;
+#: the tests compare both)
+COMPILED = True
+
+
+def _compiled(support: SupportFunction) -> bool:
+    """Whether this support function's search runs compiled (L1, LINF; ``COMPILED``)."""
+    return COMPILED and support.budget is not Budget.L2
 
 
 def _refine_compiled(support: SupportFunction, d0: np.ndarray, max_steps: int):
@@ -280,20 +288,15 @@ def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, polish
     -------
     value, direction, force, steps
     """
-    if support.budget is not Budget.L2 and COMPILED:
+    if _compiled(support):
         result = _refine_compiled(support, d0, max_steps)
         if result is not None:
             return _polished(support, *result) if polish else result
     return refine_reference(support, d0, max_steps=max_steps)
 
 
-#: the compiled path is used for L1 and LINF (False: every solve takes the reference path;
-#: the tests compare both)
-COMPILED = True
-
-
 def _values(support: SupportFunction, directions: np.ndarray) -> np.ndarray:
-    if support.budget is not Budget.L2 and COMPILED:
+    if _compiled(support):
         return compiled.support_values(support.a, support.M, np.ascontiguousarray(directions), kernel_data(support).budget)
     return support.values(directions)
 
@@ -360,7 +363,7 @@ def worst_direction(
             if all(seeds[index] @ seeds[j] < np.cos(0.3) for j in chosen):
                 chosen.append(index)
                 picked += 1
-    if support.budget is not Budget.L2 and COMPILED:
+    if _compiled(support):
         best, total = _race(support, [seeds[index] for index in chosen], trial_steps, finalists)
         best = _polished(support, *best[:3], total)
         total = best[3]

@@ -10,15 +10,13 @@ chart path). ``servo.engine`` in the job chooses: ``auto`` (default: compiled wh
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..errors import SpecError, SurfaceError
 from .controller import ServoState, ServoSystem
 from .kinematics import CHART_LIMIT, pole_error
 from .motion import ObjectMotion
-from .simulate import METHODS, Recorder, integrate
+from .simulate import Recorder, integrate, time_grid
 
 ENGINES = ("auto", "compiled", "reference")
 
@@ -110,12 +108,9 @@ def integrate_compiled(
     """
     from . import compiled  # local: numba is imported only when the compiled loop runs
 
-    if method not in METHODS:
-        raise ValueError(f"unknown integration method {method!r} (one of {', '.join(METHODS)})")
+    steps, dt = time_grid(motion, time_step, method)
     if not compiled_applies(system):
         raise ValueError("the compiled servo loop needs a sphere object and spherical fingertips (closed form)")
-    steps = max(1, math.ceil(motion.duration / time_step - 1e-9))
-    dt = motion.duration / steps
     k = len(state.angle)
     recorder = Recorder(steps // record_every + 2, k)
     packed = _packed_state(state, compiled)

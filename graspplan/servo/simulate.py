@@ -120,6 +120,14 @@ class Recorder:
 METHODS = ("adams_bashforth", "heun")
 
 
+def time_grid(motion: ObjectMotion, time_step: float, method: str):
+    """``(steps, dt)``: the whole motion in equal steps of at most ``time_step`` (checks ``method``)."""
+    if method not in METHODS:
+        raise ValueError(f"unknown integration method {method!r} (one of {', '.join(METHODS)})")
+    steps = max(1, math.ceil(motion.duration / time_step - 1e-9))
+    return steps, motion.duration / steps
+
+
 def integrate(
     system: ServoSystem,
     motion: ObjectMotion,
@@ -137,10 +145,7 @@ def integrate(
     evaluations per step). ``progress``, if given, is called with the fraction done (0 to 1) about
     a hundred times.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown integration method {method!r} (one of {', '.join(METHODS)})")
-    steps = max(1, math.ceil(motion.duration / time_step - 1e-9))
-    dt = motion.duration / steps
+    steps, dt = time_grid(motion, time_step, method)
     recorder = Recorder(steps // record_every + 2, len(state.angle))
     every = max(1, steps // 100)
     t = 0.0
