@@ -27,10 +27,20 @@ def test_block_with_bore_is_watertight_with_the_right_volume():
     assert mesh.is_watertight and mesh.is_winding_consistent
     assert mesh.volume == pytest.approx(6 * 4 * 2 - np.pi * 0.8**2 * 2, rel=1e-3)
     assert np.allclose(surface.center_of_mass, 0.0, atol=1e-9)
-    assert mesh.edges_unique_length.max() <= 2 * 6.0 / 20  # default max_edge: largest extent / 20 (roughly)
+    assert mesh.edges_unique_length.max() <= 6.0 / 20 * (1 + 1e-6)  # default max_edge: largest extent / 20
     bore = surface.project(np.array([[0.1, 0.0, 0.0]]))  # inside the bore: its wall, normal towards the axis
     assert np.linalg.norm(bore.points[0, :2]) == pytest.approx(0.8, rel=1e-3)
     assert bore.normals[0, 0] < -0.99
+
+
+@pytest.mark.parametrize("max_edge", [0.5, 0.3, 0.17])
+def test_sharp_workpieces_keep_every_edge_within_max_edge(max_edge):
+    """The promise of ``max_edge`` holds whatever ``refine_to_length`` rounds to (it changed in manifold3d 4)."""
+    for shape in ({"difference": [BLOCK, BORE]}, BLOCK):
+        mesh = workpiece(shape, segments=64, max_edge=max_edge).mesh
+        assert mesh.is_watertight
+        assert mesh.edges_unique_length.max() <= max_edge * (1 + 1e-6)
+        assert mesh.edges_unique_length.max() > 0.3 * max_edge  # refined to about the length, not far below
 
 
 def test_l_bracket_union_with_translations():

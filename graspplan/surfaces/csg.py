@@ -157,6 +157,39 @@ def _distance_function(node, r: float):
     return transformed
 
 
+#: shrink factor of the length asked of ``refine_to_length`` per retry, and the most retries
+REFINE_SHRINK, REFINE_TRIES = 0.7, 8
+
+
+def longest_edge(manifold) -> float:
+    """The longest edge of a manifold's triangulation."""
+    mesh = manifold.to_mesh()
+    vertices = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+    triangles = np.asarray(mesh.tri_verts, dtype=np.int64)
+    if len(triangles) == 0:
+        return 0.0
+    ends = vertices[triangles[:, [1, 2, 0]]] - vertices[triangles]
+    return float(np.sqrt((ends**2).sum(axis=2)).max())
+
+
+def refine_to_edge(manifold, edge: float):
+    """The manifold refined so that no edge is longer than ``edge``.
+
+    ``Manifold.refine_to_length`` splits edges into pieces of "roughly" the length asked: manifold3d
+    3.x kept every edge below it, manifold3d 4.0 leaves edges up to about 1.7 times it on flat
+    faces and 4 times it on the long triangles a boolean leaves between a bore and a block's
+    corners. The bound is ours to keep, so the length asked shrinks by ``REFINE_SHRINK`` until the
+    longest edge is at most ``edge`` (one call on 3.x, two or three on 4.0).
+    """
+    length = edge
+    for _ in range(REFINE_TRIES):
+        refined = manifold.refine_to_length(length)
+        if longest_edge(refined) <= edge * (1.0 + 1e-6):
+            return refined
+        length *= REFINE_SHRINK
+    raise MeshError("csg.max_edge", f"could not refine the workpiece to edges of at most {edge:g}")
+
+
 def _to_trimesh(manifold):
     import trimesh
 
@@ -190,7 +223,7 @@ def build_workpiece(spec, key: str = "csg"):
     extent = float(np.max(high - low))
     if spec.round is None:
         edge = spec.max_edge if spec.max_edge is not None else extent / 20.0
-        refined = sharp.refine_to_length(edge)
+        refined = refine_to_edge(sharp, edge)
         return clean_mesh(_to_trimesh(refined), "the CSG workpiece", key=shape_key)
     r = spec.round
     _check_round(spec.shape, r, shape_key)
