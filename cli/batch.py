@@ -15,6 +15,16 @@ from .common import FAILED, OK, guarded
 INTERRUPTED = 130
 
 
+def _announce_kernels() -> None:
+    """Once, before a batch whose workers may compile the worst-direction kernels (not cached yet)."""
+    from graspplan.jobs import COMPILE_SECONDS
+    from graspplan.quality.kernels import kernels_cached
+
+    if not kernels_cached():
+        seconds = COMPILE_SECONDS["optimize"]
+        typer.echo(f"graspplan batch: jobs of the epsilons, g1 and g2 compile kernels first, one time (about {seconds} s)", err=True)
+
+
 def batch(
     jobs: List[str] = typer.Argument(..., help="Job files, folders (every *.yaml / *.yml inside) or glob patterns."),
     output: Path = typer.Option(..., "-o", "--output", help="Output folder: one result per job, summary.json, summary.csv."),
@@ -31,6 +41,7 @@ def batch(
     with guarded():
         files = find_job_files(jobs)
         engine = Engine(workers or default_workers(), scheduler, dask_local)
+        _announce_kernels()
         display = _Display()
         try:
             report = run_batch(files, output, engine, force=force, progress=display.update)

@@ -59,3 +59,13 @@ def stderr_progress(total: int, label: str):
     task = progress.add_task(label, total=total)
     progress.start()
     return (lambda done: progress.update(task, completed=done)), progress.stop
+
+
+def announce_compiling(spec) -> None:
+    """One line on stderr before a job compiles kernels that are not cached yet (about half a
+    minute, once per installation); nothing when they are cached or the job needs none."""
+    from graspplan.jobs import compile_notice
+
+    message = compile_notice(spec)
+    if message:
+        typer.echo(f"graspplan: {message}", err=True)

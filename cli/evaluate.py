@@ -11,7 +11,7 @@ from graspplan.evaluate import evaluate_job, parse_metric_list
 from graspplan.result import to_json
 from graspplan.spec import load_job
 
-from .common import emit, guarded
+from .common import announce_compiling, emit, guarded
 
 
 def evaluate(
@@ -25,6 +25,7 @@ def evaluate(
     with guarded():
         names = parse_metric_list(metrics)
         spec = load_job(job)
+        announce_compiling(spec)
         document = evaluate_job(spec, contacts, str(job), job.parent, names)
         emit(to_json(document), output)
         if plot is not None:

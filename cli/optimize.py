@@ -11,7 +11,7 @@ from graspplan.optimize import run_job
 from graspplan.result import to_json
 from graspplan.spec import load_job
 
-from .common import emit, guarded, stderr_progress
+from .common import announce_compiling, emit, guarded, stderr_progress
 
 
 def optimize(
@@ -25,6 +25,7 @@ def optimize(
     """Run the job's quality function with multi-start gradient flows and write ranked grasps."""
     with guarded():
         spec = load_job(job)
+        announce_compiling(spec)
         update, close = stderr_progress(spec.search.starts, f"{spec.name}: starts")
         try:
             run = run_job(spec, str(job), job.parent, workers=workers, progress=update, record=plot is not None)

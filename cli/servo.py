@@ -10,7 +10,7 @@ import typer
 from graspplan.servo import plot_servo, run_servo
 from graspplan.spec import load_job
 
-from .common import emit, guarded, stderr_progress
+from .common import announce_compiling, emit, guarded, stderr_progress
 
 _STEPS = 1000  # progress bar resolution
 
@@ -26,6 +26,7 @@ def servo(
     fingertips roll the contacts down the gradient of the simplified g3."""
     with guarded():
         spec = load_job(job)
+        announce_compiling(spec)
         update, close = stderr_progress(_STEPS, f"{spec.name}: servo")
         try:
             result = run_servo(spec, str(job), progress=lambda done: update(round(done * _STEPS)))

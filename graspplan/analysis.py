@@ -49,7 +49,7 @@ def applicable_metrics(models) -> list[str]:
 BRACKETED = ("epsilon_l1", "max_normal_force")
 
 
-def analyse(contacts: ContactSet, names=None, brackets: str = "epsilon_l1") -> Analysis:
+def analyse(contacts: ContactSet, names=None, brackets: str = "epsilon_l1", compiled: bool = True) -> Analysis:
     """Every applicable metric (or those named), their brackets and the force-closure certificate.
 
     A metric whose inner solve fails is ``None`` with its reason; a certificate that cannot be
@@ -62,11 +62,14 @@ def analyse(contacts: ContactSet, names=None, brackets: str = "epsilon_l1") -> A
     brackets : {"epsilon_l1", "all"}
         Which metrics get a certified ``[lower, upper]`` bracket: those of ``BRACKETED`` (the L1
         epsilon and g2 = 1 / epsilon_l1, one computation), or every one that offers it.
+    compiled : bool
+        Whether the epsilons run on the compiled kernels or on the reference path (the job's
+        choice, :func:`graspplan.quality.kernels.uses_kernels`).
     """
     names = applicable_metrics(contacts.models) if names is None else list(names)
     metrics, bounds, reasons = {}, {}, {}
     for name in names:
-        function = quality_registry.get(name)
+        function = quality_registry.get(name, compiled=compiled)
         try:
             bracket = brackets == "all" or name in BRACKETED
             evaluation = function.evaluate(contacts, gradient=False, bounds=bracket)

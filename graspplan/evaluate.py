@@ -154,7 +154,7 @@ def evaluate_job(job: Job, contacts_path, file: str = "<job>", base_dir: Path | 
         names = metric_names(metrics, template.models)
         contacts = template.contacts(points, normals, surface.center_of_mass)
         quality = problem.quality
-        analysis = analyse(contacts, names, job.output.bounds)
+        analysis = analyse(contacts, names, job.output.bounds, compiled=problem.compiled)
         coords = surface.coords_of(points) if surface.has_coords else None
         record = {"rank": g + 1}
         if quality.name in analysis.metrics:

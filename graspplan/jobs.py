@@ -126,3 +126,28 @@ def runner_for(kind: str, file: str) -> Runner:
         if "+" in kind:
             raise SpecError(file, "", f"a job has at most one of the sections {', '.join(SECTIONS)}; found {kind.replace('+', ', ')}") from None
         raise SpecError(file, kind, f"this version of graspplan has no runner for {kind} jobs") from None
+
+
+#: seconds a cold compile of each kind's kernels takes on an idle 2-core machine
+#: (``benchmarks/bench_first_run.py`` measures them)
+COMPILE_SECONDS = {"optimize": 35, "fixture": 35, "servo": 9}
+
+
+def compile_notice(job: Job) -> str | None:
+    """The one line to say before ``job`` compiles kernels that are not in numba's cache yet, or
+    None when it compiles nothing (its kernels are cached, or it runs none: see
+    :mod:`graspplan.quality.kernels`). Reads the cache indexes only; compiles nothing."""
+    from .quality.kernels import COMPILING, cache_directory, kernels_cached, uses_kernels
+
+    if job.servo is not None:
+        if job.servo.engine == "reference" or job.object.sphere is None:
+            return None
+        from .servo import compiled as servo_kernels  # local: servo jobs only
+
+        if kernels_cached(servo_kernels, ("servo_loop",)):
+            return None
+        where = cache_directory(servo_kernels, "servo_loop")
+        return COMPILING.format(seconds=COMPILE_SECONDS["servo"], where=where)
+    if not uses_kernels(job.quality) or kernels_cached():
+        return None
+    return COMPILING.format(seconds=COMPILE_SECONDS["optimize"], where=cache_directory())

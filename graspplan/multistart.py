@@ -99,7 +99,7 @@ def phase_one(
     if feasible:
         return None, ""
     objective = PhaseOneMargin(PHASE_ONE_FLOOR) if objective is None else objective
-    margin = Problem(problem.surface, objective, problem.template)
+    margin = Problem(problem.surface, objective, problem.template, problem.compiled)
     flow = gradient_flow(margin, sample, replace(settings, sampling=sampling), target=PHASE_ONE_TARGET, record=record)
     if flow.reason is not StopReason.TARGET:
         return flow, f"phase one did not reach force closure ({flow.reason.value})"

@@ -81,6 +81,11 @@ def run_job(
     return JobRun(document, problem, results, chosen)
 
 
+#: relative difference between a flow's last value and the certified metric above which the flow's
+#: value is reported beside it (``search.flow_value``) and the grasps are re-ranked
+FLOW_VALUE_RTOL = 1e-6
+
+
 def grasp_of_start(problem: Problem, rank: int, result: StartResult, brackets: str = "epsilon_l1", roles=None) -> dict:
     """The result record of one ranked start: contacts (with ``roles`` for fixtures), every metric
     with the brackets asked for, the certificate, and how the search got there."""
@@ -88,7 +93,7 @@ def grasp_of_start(problem: Problem, rank: int, result: StartResult, brackets: s
     surface = problem.surface
     coords = surface.coords_of(sample.points) if surface.has_coords else None
     contacts = problem.contacts(sample)
-    analysis = analyse(contacts, brackets=brackets)
+    analysis = analyse(contacts, brackets=brackets, compiled=problem.compiled)
     evaluation = result.flow.evaluation
     search = {
         "start": result.start,
@@ -101,10 +106,13 @@ def grasp_of_start(problem: Problem, rank: int, result: StartResult, brackets: s
     records = contact_records(sample.points, sample.normals, coords, problem.template, roles=roles)
     value = evaluation.value
     certified = analysis.metrics.get(problem.quality.name)
-    if isinstance(certified, float) and math.isfinite(certified) and abs(certified - value) > 1e-9 * abs(value):
+    if isinstance(certified, float) and math.isfinite(certified):
         # the reported value is the metric's, computed with its bracket (whose search from the
-        # inner polytope can find a worst direction the flow's evaluations missed)
-        search["flow_value"] = value
+        # inner polytope can find a worst direction the flow's evaluations missed); the flow's own
+        # value is kept where the two differ by more than the inner solves' accuracy (a missed
+        # direction, not rounding: the reference path's solves agree to about 1e-7)
+        if abs(certified - value) > FLOW_VALUE_RTOL * abs(value):
+            search["flow_value"] = value
         value = certified
     return grasp_record(rank, problem.quality, value, evaluation.reason, records, analysis, search)
 

@@ -15,6 +15,7 @@ from . import quality as quality_registry
 from .contacts import ContactModel, ContactSet
 from .errors import SpecError, SurfaceError
 from .quality.base import Evaluation, QualityFunction
+from .quality.kernels import uses_kernels
 from .spec import Job
 from .surfaces import Ellipsoid, Sphere, Superquadric, Surface, SurfaceSample, riemannian_gradient
 from .surfaces.mesh_objects import build_mesh_surface
@@ -85,10 +86,13 @@ class Problem:
     maximise. The Riemannian gradient of the loss is a (k, 3) array of tangent vectors.
     """
 
-    def __init__(self, surface: Surface, quality: QualityFunction, template: ContactTemplate):
+    def __init__(self, surface: Surface, quality: QualityFunction, template: ContactTemplate, compiled: bool = False):
         self.surface = surface
         self.quality = quality
         self.template = template
+        #: whether the job runs the compiled kernels (its search and its reported metrics alike;
+        #: :func:`graspplan.quality.kernels.uses_kernels`)
+        self.compiled = compiled
 
     def contacts(self, sample: SurfaceSample) -> ContactSet:
         return self.template.contacts(sample.points, sample.normals, self.surface.center_of_mass)
@@ -151,4 +155,5 @@ def build_problem(job: Job, file: str = "<job>", base_dir: Path | None = None) -
     surface = build_surface(job, file, base_dir)
     check_job(job, surface, file)
     template = ContactTemplate.from_job(job, surface)
-    return Problem(surface, quality_registry.get(job.quality), template)
+    compiled = uses_kernels(job.quality)
+    return Problem(surface, quality_registry.get(job.quality, compiled=compiled), template, compiled)

@@ -70,6 +70,8 @@ class QualityFunction:
     models: frozenset = frozenset(ContactModel)
     counts: tuple | None = None
     needs_force_closure: bool = False
+    #: True for functions whose searches can run on the compiled kernels (they take ``compiled``)
+    kernels: bool = False
 
     def applicable(self, models) -> str:
         """``""`` when the function applies to contacts of these models (one per contact), else
@@ -124,10 +126,17 @@ def names() -> list[str]:
     return sorted(order, key=lambda name: (position.get(_REGISTRY[name].__module__, len(position)), order.index(name)))
 
 
-def get(name: str, **options) -> QualityFunction:
-    """The quality function registered as ``name`` (``KeyError`` for an unknown name)."""
+def get(name: str, compiled: bool | None = None, **options) -> QualityFunction:
+    """The quality function registered as ``name`` (``KeyError`` for an unknown name).
+
+    ``compiled`` (True / False) chooses the compiled kernels or the reference path for the
+    functions that have both (``kernels``); the others ignore it. None: the function's default.
+    """
     _load()
-    return _REGISTRY[name](**options)
+    cls = _REGISTRY[name]
+    if compiled is not None and cls.kernels:
+        options["compiled"] = compiled
+    return cls(**options)
 
 
 # Modules whose import registers functions, in the order their names are listed.

@@ -37,6 +37,22 @@ L1, LINF = 1, 3  # budget codes (``Budget`` members in support.py)
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _dot(u, v):
+    """``u . v`` of two vectors (a loop: numba's ``@`` goes through BLAS wrappers that take
+    seconds to compile and nothing to run at these sizes)."""
+    total = 0.0
+    for i in range(u.shape[0]):
+        total += u[i] * v[i]
+    return total
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _norm(u):
+    """``|u|`` of a vector."""
+    return np.sqrt(_dot(u, u))
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _interior(v, kinds, sizes):
     """True when v lies strictly inside the cone product."""
     row = 0
@@ -398,7 +414,10 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
     bK = b[equations:]
     bE = b[:equations]
     rows_k = rows - equations
-    s = bK - K @ x
+    s = bK.copy()
+    for r in range(s.shape[0]):
+        for c in range(n):
+            s[r] -= K[r, c] * x[c]
     if not _interior(s, cone_kinds, cone_sizes):
         return NUMERICAL, x, z_out, 0
     # dual start: the cones' identities, scaled to the primal slack
@@ -442,7 +461,7 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
     scaled_ds = np.zeros(rows_k)
     scaled_dz = np.zeros(rows_k)
     product = np.zeros(rows_k)
-    norm_q = np.sqrt(q @ q)
+    norm_q = _norm(q)
     norm_b = 0.0
     for r in range(rows):
         norm_b = max(norm_b, abs(b[r]))
@@ -465,10 +484,10 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
             for c in range(n):
                 total += K[r, c] * x[c]
             r_primal[r] = total
-        gap = s @ z
-        primal = q @ x
-        dual_residual = np.sqrt(r_dual @ r_dual)
-        primal_residual = max(np.sqrt(r_primal @ r_primal), np.sqrt(r_eq @ r_eq) if equations > 0 else 0.0)
+        gap = _dot(s, z)
+        primal = _dot(q, x)
+        dual_residual = _norm(r_dual)
+        primal_residual = max(_norm(r_primal), _norm(r_eq) if equations > 0 else 0.0)
         if (
             gap <= tol * abs(primal) + ABSOLUTE_GAP
             and dual_residual <= FEASIBILITY * (1.0 + norm_q)
@@ -588,7 +607,7 @@ def plane_start(a, M, d, slack_count, x0):
     raw = raw_values(a, M, d)
     scale = 0.0
     for i in range(a.shape[0]):
-        scale = max(scale, np.sqrt(a[i] @ a[i]))
+        scale = max(scale, _norm(a[i]))
     x0[:6] = d
     if slack_count == 1:
         best = 0.0
@@ -612,7 +631,7 @@ def plane_step(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offse
     status, x, z, newton = conic_solve(q, A, b, kinds, sizes, x0, tol)
     force = np.zeros(offsets[-1])
     y = x[:6].copy()
-    norm = np.sqrt(y @ y)
+    norm = _norm(y)
     if status != SOLVED or not norm > 0:
         return NUMERICAL if status == SOLVED else status, d.copy(), force, newton
     for i in range(a.shape[0]):
@@ -632,7 +651,7 @@ def refine(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offsets, 
 
     Returns status, value, direction, force, steps.
     """
-    d = d0 / np.sqrt(d0 @ d0)
+    d = d0 / _norm(d0)
     h = support_value(a, M, d, budget)
     n = offsets[-1]
     force = np.zeros(n)
@@ -663,19 +682,28 @@ def refine(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offsets, 
         d, h, force = image, image_value, image_force
         have_force = True
         if stored > 1:
-            R = residuals[:stored]
-            gram = R @ R.T
+            gram = np.empty((stored, stored))
+            for j in range(stored):
+                for m in range(stored):
+                    gram[j, m] = _dot(residuals[j], residuals[m])
             trace = 0.0
             for j in range(stored):
                 trace += gram[j, j]
             for j in range(stored):
                 gram[j, j] += 1e-14 * trace
-            weights = np.linalg.solve(gram, np.ones(stored))
+            weights = np.ones(stored)
+            pivots = np.empty(stored, dtype=np.int64)
+            solved = _lu(gram, pivots)
+            if solved:
+                _lu_solve(gram, pivots, weights)
             total = weights.sum()
-            if total != 0.0 and np.all(np.isfinite(weights)):
+            if solved and total != 0.0 and np.all(np.isfinite(weights)):
                 weights /= total
-                mixed = weights @ images[:stored]
-                norm = np.sqrt(mixed @ mixed)
+                mixed = np.zeros(images.shape[1])
+                for j in range(stored):
+                    for c in range(images.shape[1]):
+                        mixed[c] += weights[j] * images[j, c]
+                norm = _norm(mixed)
                 if norm > 0:
                     mixed /= norm
                     mixed_value = support_value(a, M, mixed, budget)
@@ -864,12 +892,12 @@ def _polish_structure(a, M, rows, active, apex, d0, h0, forces_lam):
     J = np.zeros((size, size))
     scale = 0.0
     for i in range(k):
-        scale = max(scale, np.sqrt(a[i] @ a[i]))
+        scale = max(scale, _norm(a[i]))
     for _ in range(POLISH_STEPS):
         equations = _polish_residual(a, M, rows, active, apex, X, F)
         if equations != size:
             return False, X
-        norm = np.sqrt(F @ F)
+        norm = _norm(F)
         if norm <= 1e-14 * max(scale, 1.0):
             return True, X
         _polish_jacobian(a, M, rows, active, apex, X, J)
@@ -883,7 +911,7 @@ def _polish_structure(a, M, rows, active, apex, d0, h0, forces_lam):
         X = X + rhs
         # keep rho > 0 for the smooth contacts
     equations = _polish_residual(a, M, rows, active, apex, X, F)
-    return np.sqrt(F @ F) <= 1e-12 * max(scale, 1.0), X
+    return _norm(F) <= 1e-12 * max(scale, 1.0), X
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -970,12 +998,12 @@ def polish(a, M, rows, d, lam):
             changed = True
         if changed:
             continue
-        new_d = X[:6] / np.sqrt(X[:6] @ X[:6])
+        new_d = X[:6] / _norm(X[:6])
         new_h = X[6]
         closed = support_value(a, M, new_d, L1)
         if not abs(closed - new_h) <= 1e-10 * abs(new_h):
             return -2, d, h, out_lam, out_u
-        if not (closed <= h * (1.0 + 1e-9) and np.sqrt((new_d - d) @ (new_d - d)) <= POLISH_RADIUS):
+        if not (closed <= h * (1.0 + 1e-9) and _norm(new_d - d) <= POLISH_RADIUS):
             return -3, d, h, out_lam, out_u
         position = 0
         vpos = 7 + count

@@ -79,8 +79,12 @@ class Epsilon(QualityFunction):
     sense = Sense.MAXIMISE
     needs_force_closure = True
 
-    def __init__(self, bounds: bool = False, tolerance: float = 1e-6, warm_start: bool = True):
+    #: takes ``compiled`` (the kernels or the reference path, :mod:`graspplan.quality.kernels`)
+    kernels = True
+
+    def __init__(self, bounds: bool = False, tolerance: float = 1e-6, warm_start: bool = True, compiled: bool = True):
         self.bounds = bounds
+        self.compiled = compiled
         self.tolerance = tolerance
         self.warm_start = warm_start
         self._previous = None  # (points, d*) of the last call, the warm start of the next
@@ -119,7 +123,7 @@ class Epsilon(QualityFunction):
         seen = evaluation.details.get(f"epsilon_{self.budget.value}", evaluation.value) if evaluation.details else evaluation.value
         if not (np.isfinite(seen) and seen > 0):
             return False
-        support = SupportFunction(contacts, self.budget)
+        support = SupportFunction(contacts, self.budget, self.compiled)
         thorough = worst_direction(
             support, starts=self._starts(contacts), refinements=RECHECK, finalists=RECHECK_FINALISTS, apex_racers=RECHECK
         )
@@ -148,7 +152,7 @@ class Epsilon(QualityFunction):
         return result
 
     def _solve(self, contacts: ContactSet, certified: bool):
-        support = SupportFunction(contacts, self.budget)
+        support = SupportFunction(contacts, self.budget, self.compiled)
         starts = self._starts(contacts)
         worst = worst_direction(support, starts=starts)
         if worst.value > 0:

@@ -22,7 +22,7 @@ import enum
 import numpy as np
 
 from ..contacts import ContactModel, ContactSet, grasp_map
-from . import compiled
+from . import compiled as kernels
 
 
 class Budget(str, enum.Enum):
@@ -46,11 +46,16 @@ class SupportFunction:
         ``G_i nu~_i``: the wrench of a unit normal force at contact i.
     M : (k, 3, 6) float
         ``B_i G_i^T`` padded with zero rows.
+    compiled : bool
+        Whether its searches and L2 values may run on the compiled kernels
+        (:mod:`graspplan.quality.compiled`); False keeps them on the numpy and Clarabel reference
+        path, which needs no compiling (see :func:`graspplan.quality.kernels.uses_kernels`).
     """
 
-    def __init__(self, contacts: ContactSet, budget: Budget):
+    def __init__(self, contacts: ContactSet, budget: Budget, compiled: bool = True):
         self.contacts = contacts
         self.budget = Budget(budget)
+        self.compiled = bool(compiled)
         self.G = grasp_map(contacts)
         k = contacts.count
         offsets = contacts.offsets
@@ -82,9 +87,9 @@ class SupportFunction:
             self.M[i, : len(rows)] = rows
         self.cache = {}  # solver templates keyed by purpose (see worst_direction.tangent_plane_step)
         # the compiled L2 values apply to FPC and PCWF contacts (SFCE projections: numpy)
-        codes = {ContactModel.FPC: compiled.FPC_CODE, ContactModel.PCWF: compiled.PCWF_CODE}
+        codes = {ContactModel.FPC: kernels.FPC_CODE, ContactModel.PCWF: kernels.PCWF_CODE}
         self._l2_codes = None
-        if self.budget is Budget.L2 and all(m in codes for m in contacts.models):
+        if self.compiled and self.budget is Budget.L2 and all(m in codes for m in contacts.models):
             self._l2_codes = np.array([codes[m] for m in contacts.models], dtype=np.int64)
             self._l2_frame = (np.ascontiguousarray(nu), np.asarray(offsets, dtype=np.int64))  # inward normals, offsets
 
@@ -134,7 +139,7 @@ class SupportFunction:
         if self.budget is Budget.L2:
             if self._l2_codes is not None:
                 nu, offsets = self._l2_frame
-                return compiled.l2_values(self.G, nu, self.contacts.mu, self._l2_codes, offsets, np.ascontiguousarray(D, dtype=float))
+                return kernels.l2_values(self.G, nu, self.contacts.mu, self._l2_codes, offsets, np.ascontiguousarray(D, dtype=float))
             return np.linalg.norm(project_batch(self.contacts, D @ self.G), axis=1)
         sigma = np.maximum(self.raw(D)[0], 0.0)
         return sigma.max(axis=1) if self.budget is Budget.L1 else sigma.sum(axis=1)

@@ -225,8 +225,9 @@ COMPILED = True
 
 
 def _compiled(support: SupportFunction) -> bool:
-    """Whether this support function's search runs compiled (L1, LINF; ``COMPILED``)."""
-    return COMPILED and support.budget is not Budget.L2
+    """Whether this support function's search runs compiled (L1, LINF; ``COMPILED`` and the
+    support function's own ``compiled``)."""
+    return COMPILED and support.compiled and support.budget is not Budget.L2
 
 
 def _refine_compiled(support: SupportFunction, d0: np.ndarray, max_steps: int):
