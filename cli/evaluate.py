@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from graspplan.evaluate import evaluate_job, parse_metric_list
+from graspplan.errors import SpecError
+from graspplan.evaluate import COMMAND_LINE, evaluate_job, parse_metric_list
 from graspplan.result import to_json
 from graspplan.spec import load_job
+from graspplan.tolerances import DEFAULT
 
 from .common import emit, guarded
 
@@ -20,12 +23,21 @@ def evaluate(
     output: Optional[Path] = typer.Option(None, "-o", "--output", help="Result file (JSON); stdout when omitted."),
     metrics: Optional[str] = typer.Option(None, "--metrics", help="Comma-separated metric names (default: all that apply)."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for a PNG of the contacts on the object (3 views)."),
+    surface_tolerance: float = typer.Option(
+        DEFAULT.surface_distance, "--surface-tolerance", help="Largest distance of a given point from the object, relative to its size."
+    ),
+    normal_tolerance: float = typer.Option(
+        DEFAULT.surface_normal_degrees, "--normal-tolerance", help="Largest angle (degrees) between a given normal and the surface's."
+    ),
 ) -> None:
     """Compute the metrics and the force-closure certificate of given contacts (no optimisation)."""
     with guarded():
+        if not (surface_tolerance >= 0 and normal_tolerance >= 0):
+            raise SpecError(COMMAND_LINE, "--surface-tolerance, --normal-tolerance", "must not be negative")
         names = parse_metric_list(metrics)
         spec = load_job(job)
-        document = evaluate_job(spec, contacts, str(job), job.parent, names)
+        tolerances = replace(DEFAULT, surface_distance=surface_tolerance, surface_normal_degrees=normal_tolerance)
+        document = evaluate_job(spec, contacts, str(job), job.parent, names, tolerances)
         emit(to_json(document), output)
         if plot is not None:
             from graspplan.plots import traces_from_document, write_figures

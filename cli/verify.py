@@ -6,20 +6,42 @@ from pathlib import Path
 
 import typer
 
-from graspplan.verify import ResultFormatError, load_result, verify_result
+from graspplan.tolerances import DEFAULT
+from graspplan.verify import ResultFormatError, load_result, object_check, verify_result
 
 from .common import BAD_INPUT, FAILED, fail
 
 
-def verify(result: Path = typer.Argument(..., help="Result file (JSON) written by optimize or evaluate.")) -> None:
-    """Re-check every certificate of a result from its contacts alone (no optimiser)."""
+def verify(
+    result: Path = typer.Argument(..., help="Result file (JSON) written by optimize or evaluate."),
+    allow_uncertified: bool = typer.Option(
+        False, "--allow-uncertified", help="Exit 0 even when the result has no certificate to check (no grasps, or all marked)."
+    ),
+    surface_tolerance: float = typer.Option(
+        DEFAULT.surface_distance, "--surface-tolerance", help="Largest distance of a contact from the object, relative to its size."
+    ),
+    normal_tolerance: float = typer.Option(
+        DEFAULT.surface_normal_degrees, "--normal-tolerance", help="Largest angle (degrees) between a normal and the surface's."
+    ),
+) -> None:
+    """Re-check every certificate of a result from its contacts alone (no optimiser), and that the
+    contacts lie on the job's object."""
+    if not (surface_tolerance >= 0 and normal_tolerance >= 0):
+        fail("command line: --surface-tolerance, --normal-tolerance: must not be negative", BAD_INPUT)
     try:
-        report = verify_result(load_result(result))
+        data = load_result(result)
+        objects = object_check(data, result, surface_tolerance, normal_tolerance)
+        report = verify_result(data, objects=objects)
     except ResultFormatError as error:
-        fail(str(error), BAD_INPUT)
+        message = str(error)
+        fail(message if message.startswith(f"{result}: ") else f"{result}: {message}", BAD_INPUT)
     if not report.ok:
         fail(f"{result}: {report.failure}", FAILED)
-    message = f"{result}: all {report.checked} certificates hold"
+    marked = ""
     if report.uncertified:
-        message += f"; {len(report.uncertified)} grasp(s) marked without a certificate: " + "; ".join(report.uncertified)
-    typer.echo(message)
+        marked = f"; {len(report.uncertified)} grasp(s) marked without a certificate: " + "; ".join(report.uncertified)
+    skipped = f"; not checked: {'; '.join(report.not_checked)}" if report.not_checked else ""
+    if report.checked == 0 and not allow_uncertified:
+        fail(f"{result}: nothing is certified ({len(data['grasps'])} grasp(s), no certificate to check{marked}); "
+             "pass --allow-uncertified to accept", FAILED)
+    typer.echo(f"{result}: all {report.checked} certificates hold{marked}{skipped}")

@@ -11,6 +11,7 @@ and the key path (``grasps[0].contacts[1].normal``).
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
 
@@ -18,24 +19,25 @@ import numpy as np
 
 from . import quality as quality_registry
 from .analysis import analyse, applicable_metrics
-from .errors import SpecError
+from .checks import ValueCheckError, check_vector
+from .errors import SpecError, SurfaceError
 from .problem import ContactTemplate, build_problem
 from .result import contact_records, job_and_frame, result_document
 from .spec import Job
+from .surfaces.build import surface_deviation, tolerance_size
+from .tolerances import DEFAULT, Tolerances
+from .verify import MAX_CONTACTS
 
 #: keys a contact entry may carry (those of a result file's contacts are read past)
 _CONTACT_KEYS = {"point", "normal", "coords", "model", "mu", "torsion_mu", "role"}
 
 
 def _numbers(value, count: int, file: str, key: str) -> np.ndarray:
-    if not isinstance(value, list) or len(value) != count:
-        raise SpecError(file, key, f"must be a list of {count} numbers")
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-        raise SpecError(file, key, f"must be a list of {count} numbers")
-    array = np.array(value, dtype=float)
-    if not np.all(np.isfinite(array)):
-        raise SpecError(file, key, "must be finite numbers")
-    return array
+    try:
+        return check_vector(value, count, key)
+    except ValueCheckError as error:
+        detail = f" ({error.key[len(key):]}: {error.message})" if error.key != key else ""
+        raise SpecError(file, key, f"must be a list of {count} numbers{detail}") from None
 
 
 def load_contacts_file(path) -> list:
@@ -50,6 +52,8 @@ def load_contacts_file(path) -> list:
         raise SpecError(file, "", f"cannot read: {error}") from None
     except json.JSONDecodeError as error:
         raise SpecError(file, "", f"not valid JSON (line {error.lineno})") from None
+    except RecursionError:
+        raise SpecError(file, "", "nested too deeply to be a contacts file") from None
     if not isinstance(data, dict):
         raise SpecError(file, "", "a contacts file must be a JSON object with a list of grasps")
     grasps = data.get("grasps")
@@ -62,6 +66,8 @@ def load_contacts_file(path) -> list:
         contacts = grasp["contacts"]
         if not isinstance(contacts, list) or not contacts:
             raise SpecError(file, f"grasps[{g}].contacts", "a non-empty list of contacts is needed")
+        if len(contacts) > MAX_CONTACTS:
+            raise SpecError(file, f"grasps[{g}].contacts", f"{len(contacts)} contacts, at most {MAX_CONTACTS} are accepted")
         for c, entry in enumerate(contacts):
             where = f"grasps[{g}].contacts[{c}]"
             if not isinstance(entry, dict):
@@ -73,9 +79,17 @@ def load_contacts_file(path) -> list:
     return out
 
 
-def contact_sample(surface, entries: list, file: str, where: str):
-    """Points and outward normals (object frame) of one grasp's contact entries."""
+def contact_sample(surface, entries: list, file: str, where: str, tolerances: Tolerances = DEFAULT):
+    """Points and outward normals (object frame) of one grasp's contact entries.
+
+    A contact given by ``point`` and ``normal`` must lie on the surface: within
+    ``tolerances.surface_distance`` x the object's size (:func:`tolerance_size`) of it, its normal
+    within ``tolerances.surface_normal_degrees`` of the surface's. A contact that also gives
+    ``coords`` must agree with the point and normal there.
+    """
     points, normals = [], []
+    size = tolerance_size(surface)
+    limit = tolerances.surface_distance * size
     for c, entry in enumerate(entries):
         key = f"{where}.contacts[{c}]"
         if "point" in entry or "normal" in entry:
@@ -87,13 +101,39 @@ def contact_sample(surface, entries: list, file: str, where: str):
             length = float(np.linalg.norm(normal))
             if abs(length - 1.0) > 1e-6:
                 raise SpecError(file, f"{key}.normal", f"must be a unit vector (|n| = {length:.6g})")
+            normal = normal / length
+            if "coords" in entry:
+                if not surface.has_coords:
+                    raise SpecError(file, f"{key}.coords", "this surface has no coordinates: give point and normal")
+                there = surface.at_coords(_numbers(entry["coords"], 2, file, f"{key}.coords")[None, :])
+                gap = float(np.linalg.norm(there.points[0] - point))
+                if not gap <= limit:
+                    raise SpecError(file, f"{key}.coords", f"disagree with point: the surface point there is {gap:.6g} away (tolerance {limit:.3g})")
+            try:
+                distance, angle = surface_deviation(surface, point[None, :], normal[None, :])
+            except SurfaceError as error:
+                raise SpecError(file, f"{key}.point", f"cannot be placed on the object ({error})") from None
+            if not distance[0] <= limit:
+                raise SpecError(
+                    file, f"{key}.point",
+                    f"is {distance[0]:.6g} from the object's surface (tolerance {tolerances.surface_distance:g} x size {size:.6g};"
+                    " see --surface-tolerance)",
+                )
+            if not math.degrees(angle[0]) <= tolerances.surface_normal_degrees:
+                raise SpecError(
+                    file, f"{key}.normal",
+                    f"is {math.degrees(angle[0]):.6g} degrees from the surface normal (tolerance "
+                    f"{tolerances.surface_normal_degrees:g} degrees; see --normal-tolerance)",
+                )
             points.append(point)
-            normals.append(normal / length)
+            normals.append(normal)
         elif "coords" in entry:
             if not surface.has_coords:
                 raise SpecError(file, f"{key}.coords", "this surface has no coordinates: give point and normal")
             coords = _numbers(entry["coords"], 2, file, f"{key}.coords")
             sample = surface.at_coords(coords[None, :])
+            if not np.all(np.isfinite(sample.points)) or not np.all(np.isfinite(sample.normals)):
+                raise SpecError(file, f"{key}.coords", "give no point on the surface")
             points.append(sample.points[0])
             normals.append(sample.normals[0])
         else:
@@ -119,7 +159,9 @@ def metric_names(names, models, file: str = COMMAND_LINE) -> list:
     return list(names)
 
 
-def evaluate_job(job: Job, contacts_path, file: str = "<job>", base_dir: Path | None = None, metrics=None) -> dict:
+def evaluate_job(
+    job: Job, contacts_path, file: str = "<job>", base_dir: Path | None = None, metrics=None, tolerances: Tolerances = DEFAULT
+) -> dict:
     """The result document of ``graspplan evaluate`` (grasps in the contacts file's order).
 
     Parameters
@@ -130,6 +172,9 @@ def evaluate_job(job: Job, contacts_path, file: str = "<job>", base_dir: Path | 
         The contacts (or result) file.
     metrics : list of str, optional
         Metric names; every applicable metric by default.
+    tolerances : Tolerances, optional
+        ``surface_distance`` and ``surface_normal_degrees``: how far given contacts may be from
+        the object (:func:`contact_sample`).
     """
     began = time.perf_counter()
     if job.contacts is None:
@@ -142,7 +187,7 @@ def evaluate_job(job: Job, contacts_path, file: str = "<job>", base_dir: Path | 
     grasps = []
     for g, entries in enumerate(raw):
         where = f"grasps[{g}]"
-        points, normals = contact_sample(surface, entries, cfile, where)
+        points, normals = contact_sample(surface, entries, cfile, where, tolerances)
         k = len(points)
         template = ContactTemplate(
             models=(problem.template.models[0],) * k,

@@ -16,29 +16,8 @@ from .contacts import ContactModel, ContactSet
 from .errors import SpecError, SurfaceError
 from .quality.base import Evaluation, QualityFunction
 from .spec import Job
-from .surfaces import Ellipsoid, Sphere, Superquadric, Surface, SurfaceSample, riemannian_gradient
-from .surfaces.mesh_objects import build_mesh_surface
-from .surfaces.mesh_loading import MeshError
-
-
-def build_surface(job: Job, file: str = "<job>", base_dir: Path | None = None) -> Surface:
-    """The surface of ``job.object``; a surface that cannot be built is a SpecError on ``object``."""
-    spec = job.object
-    kind = spec.kind
-    try:
-        if kind == "sphere":
-            return Sphere(spec.sphere.radius)
-        if kind == "ellipsoid":
-            return Ellipsoid(spec.ellipsoid.radii)
-        if kind == "superquadric":
-            return Superquadric(spec.superquadric.radii, spec.superquadric.exponents)
-        if kind in ("mesh", "csg"):
-            return build_mesh_surface(spec, file, base_dir)
-    except MeshError as error:
-        raise SpecError(file, f"object.{error.key}", error.message) from None
-    except SurfaceError as error:
-        raise SpecError(file, f"object.{kind}", str(error)) from None
-    raise SpecError(file, "object", f"unknown surface kind {kind}")  # pragma: no cover
+from .surfaces import Surface, SurfaceSample, riemannian_gradient
+from .surfaces.build import build_surface
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,11 @@ class Tolerances:
         Backtracking factor of the monotone line search.
     armijo : float
         Sufficient-decrease constant of the line search.
+    surface_distance : float
+        How far a given contact may be from the object's surface, relative to the object's size
+        (``evaluate`` and ``verify``; result files keep 12 significant digits, about 1e-12).
+    surface_normal_degrees : float
+        Largest angle, in degrees, between a given normal and the surface's normal there.
     strict : bool
         Strict mode (switched on by the tests): inner-solver warnings become errors.
     """
@@ -34,6 +39,8 @@ class Tolerances:
     distinct: float = 1e-3
     line_search_shrink: float = 0.5
     armijo: float = 1e-4
+    surface_distance: float = 1e-6
+    surface_normal_degrees: float = 0.01
     strict: bool = False
 
 

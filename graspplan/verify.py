@@ -30,8 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import ValueCheckError, check_number, check_vector
 from .cones import components, cone_value, inscribed_radius, polar_margin
 from .contacts import ContactModel, ContactSet, cone_axis, grasp_map
+from .errors import SurfaceError
+from .quality import classical, positioning, simplified  # closed forms only: the registry would load every solver
+from .surfaces.build import surface_deviation, tolerance_size
 from .tolerances import DEFAULT, Tolerances
 
 EPSILONS = ("epsilon_l1", "epsilon_l2", "epsilon_linf")
@@ -155,13 +159,37 @@ def negative_numbers(contacts: ContactSet, d: np.ndarray, source: str, tolerance
 
 
 # -- reading a result file ---------------------------------------------------------------------
+#: metric names a result may state (CONTRACT.md's table, and the fixtures' d_optimality)
+KNOWN_METRICS = (
+    "max_transfer", "max_normal_force", "min_analytic_center", "simplified_max_transfer",
+    "simplified_analytic_center", "distance", "triangle_area", "epsilon_l1", "epsilon_l2",
+    "epsilon_linf", "fc_margin", "min_singular_value", "d_optimality",
+)  # fmt: skip
+#: closed-form metrics recomputed by their own (solver-free) quality class
+RECOMPUTED = {
+    "simplified_max_transfer": simplified.SimplifiedMaxTransfer,
+    "simplified_analytic_center": simplified.SimplifiedAnalyticCenter,
+    "distance": classical.Distance,
+    "triangle_area": classical.TriangleArea,
+    "d_optimality": positioning.DOptimality,
+}
+#: what a negative certificate's direction may come from (docs/certificates.md)
+SOURCES = ("margin_dual", "no_internal_force", "rank_deficiency")
+_POSITIVE_KEYS = ("kind", "torque_scale", "internal_force", "inscribed_radius", "residual", "sigma_min", "margin", "epsilon_lower_bounds")
+_NEGATIVE_KEYS = ("kind", "torque_scale", "source", "direction", "polar_margin", "sigma_min")
+#: at most this many contacts per grasp are read (a guard against absurd files)
+MAX_CONTACTS = 256
+
+
 @dataclass
 class Report:
     """Outcome of :func:`verify_result`: ``ok`` and, when not, the first failure with numbers.
 
     ``uncertified`` lists the grasps marked as having no certificate (``certificate: null``,
     ``force_closure: null`` and ``reasons.certificate``): nothing to check, so they neither hold
-    nor fail; ``checked`` counts the certificates that were checked.
+    nor fail; ``checked`` counts the certificates that were checked; ``not_checked`` names what
+    the result states but verify could not re-check (a g3 value needs a solver; an object that
+    cannot be rebuilt leaves the contacts' places unchecked).
     """
 
     ok: bool = True
@@ -169,6 +197,7 @@ class Report:
     failure: str = ""
     notes: list = field(default_factory=list)
     uncertified: list = field(default_factory=list)
+    not_checked: list = field(default_factory=list)
 
     def fail(self, message: str) -> "Report":
         if self.ok:
@@ -176,13 +205,31 @@ class Report:
             self.failure = message
         return self
 
+    def skip(self, what: str) -> None:
+        if what not in self.not_checked:
+            self.not_checked.append(what)
+
 
 class ResultFormatError(ValueError):
     """The file is not a readable result (exit code 2 in the CLI)."""
 
 
 class CheckFailure(Exception):
-    """A check failed while reading a grasp (a non-unit normal, for example)."""
+    """A check failed while reading a grasp (a non-unit normal, a NaN, for example)."""
+
+
+def _number(value, key: str, **kwargs) -> float:
+    try:
+        return check_number(value, key, **kwargs)
+    except ValueCheckError as error:
+        raise CheckFailure(str(error)) from None
+
+
+def _vector(value, length: int, key: str) -> np.ndarray:
+    try:
+        return check_vector(value, length, key)
+    except ValueCheckError as error:
+        raise CheckFailure(str(error)) from None
 
 
 def load_result(path) -> dict:
@@ -196,47 +243,74 @@ def load_result(path) -> dict:
         raise ResultFormatError(f"{path}: cannot read: {error}") from None
     except json.JSONDecodeError as error:
         raise ResultFormatError(f"{path}: not valid JSON (line {error.lineno})") from None
+    except RecursionError:
+        raise ResultFormatError(f"{path}: nested too deeply to be a result") from None
     if not isinstance(data, dict) or not isinstance(data.get("grasps"), list):
         raise ResultFormatError(f"{path}: grasps: a result needs a list of grasps")
     return data
 
 
-def _contacts_of(grasp: dict, job: dict, frame: dict, certificate: dict, where: str) -> ContactSet:
+def _entries(grasp: dict, where: str) -> list:
     entries = grasp.get("contacts")
-    if not isinstance(entries, list) or not entries:
-        raise ResultFormatError(f"{where}.contacts: a list of contacts is needed")
-    job_contacts = job.get("contacts", {}) if isinstance(job, dict) else {}
-    try:
-        center = np.asarray(frame.get("center_of_mass", [0.0, 0.0, 0.0]), dtype=float).reshape(3)
-    except (TypeError, ValueError):
-        raise ResultFormatError("frame.center_of_mass: three numbers are needed") from None
+    if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
+        raise ResultFormatError(f"{where}.contacts: a non-empty list of contact objects is needed")
+    if len(entries) > MAX_CONTACTS:
+        raise ResultFormatError(f"{where}.contacts: {len(entries)} contacts, at most {MAX_CONTACTS} are read")
+    return entries
+
+
+def _friction(entry: dict, job_contacts: dict, name: str, key: str) -> float:
+    value = _number(entry.get(name, job_contacts.get(name)), f"{key}.{name}", positive=True)
+    stated = job_contacts.get(name)
+    if name in entry and entry.get("model", job_contacts.get("model")) == job_contacts.get("model") and stated is not None:
+        stated = _number(stated, f"job.contacts.{name}", positive=True)
+        if not math.isclose(value, stated, rel_tol=1e-9):
+            raise CheckFailure(f"{key}.{name} = {value!r} differs from the job's contacts.{name} = {stated!r}")
+    return value
+
+
+def _contacts_of(grasp: dict, job: dict, frame: dict, certificate: dict, where: str) -> ContactSet:
+    """The grasp's contact set (points about the centre of mass); a bad number is a CheckFailure."""
+    entries = _entries(grasp, where)
+    job_contacts = job.get("contacts") if isinstance(job.get("contacts"), dict) else {}
+    center = _vector(frame.get("center_of_mass", [0.0, 0.0, 0.0]), 3, "frame.center_of_mass")
     points, normals, models, mu, torsion = [], [], [], [], []
     for i, entry in enumerate(entries):
+        key = f"contacts[{i}]"
+        for name in ("point", "normal"):
+            if name not in entry:
+                raise CheckFailure(f"{key}.{name}: missing (every contact needs point and normal)")
+        points.append(_vector(entry["point"], 3, f"{key}.point"))
+        normals.append(_vector(entry["normal"], 3, f"{key}.normal"))
+        name = entry.get("model", job_contacts.get("model"))
         try:
-            points.append([float(v) for v in entry["point"]])
-            normals.append([float(v) for v in entry["normal"]])
-            models.append(ContactModel(entry.get("model", job_contacts.get("model"))))
-        except (KeyError, TypeError, ValueError):
-            raise ResultFormatError(f"{where}.contacts[{i}]: needs point, normal and model") from None
-        mu.append(float(entry.get("mu", job_contacts.get("mu")) or 0.0))
-        torsion.append(float(entry.get("torsion_mu", job_contacts.get("torsion_mu")) or 0.0))
-    scale = certificate.get("torque_scale")
-    for recorded in (frame.get("torque_scale"), job.get("torque_scale") if isinstance(job, dict) else None):
-        if isinstance(recorded, (int, float)) and not isinstance(recorded, bool):
-            if scale is not None and not math.isclose(float(scale), float(recorded), rel_tol=1e-9):
-                raise CheckFailure(f"certificate.torque_scale = {scale!r} differs from the job's {recorded!r}")
-            scale = recorded
+            model = ContactModel(name)
+        except (TypeError, ValueError):
+            raise CheckFailure(f"{key}.model: unknown contact model {name!r} (one of fpc, pcwf, sfce)") from None
+        models.append(model)
+        mu.append(0.0 if model is ContactModel.FPC else _friction(entry, job_contacts, "mu", key))
+        torsion.append(_friction(entry, job_contacts, "torsion_mu", key) if model is ContactModel.SFCE else 0.0)
+    scale = None
+    if "torque_scale" in certificate:
+        scale = _number(certificate["torque_scale"], "certificate.torque_scale", positive=True)
+    for recorded, key in ((frame.get("torque_scale"), "frame.torque_scale"), (job.get("torque_scale"), "job.torque_scale")):
+        if recorded is None or recorded == "auto":
+            continue
+        recorded = _number(recorded, key, positive=True)
+        if scale is not None and not math.isclose(scale, recorded, rel_tol=1e-9):
+            raise CheckFailure(f"certificate.torque_scale = {scale!r} differs from {key} = {recorded!r}")
+        scale = recorded
     if scale is None:
-        raise ResultFormatError(f"{where}.certificate.torque_scale: missing")
+        raise CheckFailure("certificate.torque_scale: missing (and the result records no torque scale)")
     normals = np.asarray(normals, dtype=float)
     lengths = np.linalg.norm(normals, axis=1)
     if np.any(np.abs(lengths - 1.0) > 1e-9):
         i = int(np.argmax(np.abs(lengths - 1.0)))
         raise CheckFailure(f"contacts[{i}].normal is not a unit vector (|n| = {lengths[i]:.12g})")
     try:
-        return ContactSet(np.asarray(points) - center, normals, tuple(models), mu, torsion, float(scale))
+        return ContactSet(np.asarray(points) - center, normals, tuple(models), mu, torsion, scale)
     except ValueError as error:
-        raise ResultFormatError(f"{where}.contacts: {error}") from None
+        raise CheckFailure(f"contacts: {error}") from None
 
 
 def _close(a, b) -> bool:
@@ -245,80 +319,269 @@ def _close(a, b) -> bool:
     return math.isclose(float(a), float(b), rel_tol=_MATCH, abs_tol=1e-10)
 
 
-def check_certificate(contacts: ContactSet, grasp: dict, tolerances: Tolerances = DEFAULT) -> str:
-    """Re-check one grasp's certificate; ``""`` when it holds, else the first failure."""
+def _numbers_match(stored, recomputed, key: str) -> str:
+    """``""`` when a stored list of numbers equals the recomputed one, else the failure."""
+    if not isinstance(stored, list) or len(stored) != len(recomputed):
+        return f"{key} = {stored!r} but the contacts give {recomputed!r}"
+    for i, (a, b) in enumerate(zip(stored, recomputed)):
+        if not _close(_number(a, f"{key}[{i}]"), b):
+            return f"{key} = {stored!r} but the contacts give {recomputed!r}"
+    return ""
+
+
+def _unknown_key(certificate: dict, allowed) -> str:
+    extra = sorted(set(certificate) - set(allowed))
+    return f"certificate.{extra[0]}: unknown key (not checkable)" if extra else ""
+
+
+def _positive(contacts: ContactSet, certificate: dict, tolerances: Tolerances):
+    """Check a positive certificate: ``(failure, numbers)``."""
+    failure = _unknown_key(certificate, _POSITIVE_KEYS)
+    if failure:
+        return failure, None
+    forces = certificate.get("internal_force")
+    if not isinstance(forces, list) or not all(isinstance(f, list) for f in forces):
+        return "certificate.internal_force is missing or malformed", None
+    x = np.array([_number(v, f"certificate.internal_force[{i}][{j}]") for i, f in enumerate(forces) for j, v in enumerate(f)])
+    if x.shape != (contacts.offsets[-1],) or len(forces) != contacts.count:
+        return f"certificate.internal_force has {x.size} numbers, the contacts need {contacts.offsets[-1]}", None
+    numbers = positive_numbers(contacts, x, tolerances)
+    if not numbers["holds"]:
+        return numbers["failure"], None
+    for key in ("sigma_min", "margin"):
+        if key not in certificate or not _close(_number(certificate[key], f"certificate.{key}"), numbers[key]):
+            return f"certificate.{key} = {certificate.get(key)!r} but the contacts give {numbers[key]!r}", None
+    scale = float(np.linalg.norm(x))
+    stored = _number(certificate.get("residual"), "certificate.residual", nonnegative=True)
+    if abs(stored - numbers["residual"]) > 1e-9 * scale:
+        return f"certificate.residual = {stored!r} but the contacts give |G x| = {numbers['residual']!r}", None
+    failure = _numbers_match(certificate.get("inscribed_radius"), numbers["inscribed_radius"], "certificate.inscribed_radius")
+    if failure:
+        return failure, None
+    stored_bounds = certificate.get("epsilon_lower_bounds")
+    if not isinstance(stored_bounds, dict) or sorted(stored_bounds) != sorted(EPSILONS):
+        return f"certificate.epsilon_lower_bounds must give exactly {', '.join(EPSILONS)}", None
+    for name in EPSILONS:
+        recomputed = numbers["epsilon_lower_bounds"][name]
+        value = _number(stored_bounds[name], f"certificate.epsilon_lower_bounds.{name}")
+        if not _close(value, recomputed):
+            return f"certificate.epsilon_lower_bounds.{name} = {value!r} but the contacts give {recomputed!r}", None
+    return "", numbers
+
+
+def _negative(contacts: ContactSet, certificate: dict, tolerances: Tolerances):
+    """Check a negative certificate: ``(failure, numbers)``."""
+    failure = _unknown_key(certificate, _NEGATIVE_KEYS)
+    if failure:
+        return failure, None
+    if "direction" not in certificate:
+        return "certificate.direction is missing", None
+    d = _vector(certificate["direction"], 6, "certificate.direction")
+    source = certificate.get("source")
+    if source not in SOURCES:
+        return f"certificate.source: unknown source {source!r} (one of {', '.join(SOURCES)})", None
+    numbers = negative_numbers(contacts, d, source, tolerances)
+    if not numbers["holds"]:
+        return numbers["failure"], None
+    failure = _numbers_match(certificate.get("polar_margin"), numbers["polar_margin"], "certificate.polar_margin")
+    if failure:
+        return failure, None
+    if "sigma_min" in certificate:
+        stored = _number(certificate["sigma_min"], "certificate.sigma_min", nonnegative=True)
+        if not math.isclose(stored, numbers["sigma_min"], rel_tol=_MATCH, abs_tol=1e-10 * max(1.0, numbers["sigma_max"])):
+            return f"certificate.sigma_min = {stored!r} but the contacts give {numbers['sigma_min']!r}", None
+    numbers["source"] = source
+    return "", numbers
+
+
+def _stated_metrics(grasp: dict) -> dict:
+    """The grasp's metrics as finite floats; a null needs its reason."""
+    metrics = grasp.get("metrics", {})
+    metrics = {} if metrics is None else metrics
+    if not isinstance(metrics, dict):
+        raise CheckFailure("metrics: must be a mapping of metric names to numbers")
+    reasons = grasp.get("reasons") if isinstance(grasp.get("reasons"), dict) else {}
+    values = {}
+    for name, value in metrics.items():
+        if name not in KNOWN_METRICS:
+            raise CheckFailure(f"metrics.{name}: unknown metric (not checkable)")
+        if value is None:
+            if not isinstance(reasons.get(name), str) or not reasons[name].strip():
+                raise CheckFailure(f"metrics.{name} is null without a reason (reasons.{name})")
+            continue
+        values[name] = _number(value, f"metrics.{name}")
+    return values
+
+
+def _agrees(a: float, b: float, rel: float = 1e-7, scale: float = 1.0) -> bool:
+    return math.isclose(a, b, rel_tol=rel, abs_tol=1e-12 * scale)
+
+
+def _check_metrics(contacts: ContactSet, grasp: dict, values: dict, positive: dict | None, negative: dict | None, report: Report) -> str:
+    """Every stated metric against what the certificate and the contacts determine."""
+    if positive is not None:
+        lower = positive["epsilon_lower_bounds"]
+        for name in EPSILONS:
+            if name in values and values[name] < lower[name] * (1 - 1e-7):
+                return f"metrics.{name} = {values[name]!r} is below its certified lower bound {lower[name]!r}"
+        if "max_transfer" in values and values["max_transfer"] < lower["epsilon_l2"] ** 2 * (1 - 1e-7):
+            return f"metrics.max_transfer = {values['max_transfer']!r} is below its certified lower bound {lower['epsilon_l2'] ** 2!r}"
+        if "max_normal_force" in values and not 0 < values["max_normal_force"] <= (1 + 1e-7) / lower["epsilon_l1"]:
+            return f"metrics.max_normal_force = {values['max_normal_force']!r} is not in (0, {1 / lower['epsilon_l1']!r}], the certified upper bound"
+        if "fc_margin" in values and not math.isclose(values["fc_margin"], positive["margin"], rel_tol=1e-6, abs_tol=1e-8):
+            return f"metrics.fc_margin = {values['fc_margin']!r} but the internal force has margin {positive['margin']!r}"
+        if "min_analytic_center" in values:
+            report.skip("metrics.min_analytic_center (g3 needs a solver)")
+    if negative is not None:
+        margin = values.get("fc_margin")
+        if negative["source"] != "rank_deficiency" and margin is not None and margin > 1e-7:
+            return f"metrics.fc_margin = {margin!r} > 0 contradicts the negative certificate"
+        for name in EPSILONS + ("max_transfer",):
+            if name in values and values[name] > 1e-7:
+                return f"metrics.{name} = {values[name]!r} > 0 contradicts the negative certificate"
+        for name in ("max_normal_force", "min_analytic_center"):
+            if name in values:
+                return f"metrics.{name} = {values[name]!r} is finite but the grasp is not force closure"
+    for name in EPSILONS:
+        if name in values and values[name] < -1e-12:
+            return f"metrics.{name} = {values[name]!r} is negative"
+    if "epsilon_l2" in values and "max_transfer" in values and not _agrees(values["max_transfer"], values["epsilon_l2"] ** 2):
+        return f"metrics.max_transfer = {values['max_transfer']!r} but epsilon_l2 squared is {values['epsilon_l2'] ** 2!r}"
+    if "epsilon_l1" in values and "max_normal_force" in values:
+        if not _agrees(values["max_normal_force"] * values["epsilon_l1"], 1.0):
+            return f"metrics.max_normal_force = {values['max_normal_force']!r} but 1 / epsilon_l1 is {1 / values['epsilon_l1']!r}"
+    if "min_singular_value" in values:
+        singular = singular_values(grasp_map(contacts))
+        expected = float(singular[-1]) if contacts.offsets[-1] >= 6 else 0.0
+        if not _agrees(values["min_singular_value"], expected, scale=1e2 * max(1.0, float(singular[0]))):
+            return f"metrics.min_singular_value = {values['min_singular_value']!r} but the contacts give {expected!r}"
+    reach = float(np.max(np.linalg.norm(contacts.points, axis=1))) or 1.0
+    for name in RECOMPUTED:
+        if name not in values:
+            continue
+        function = RECOMPUTED[name]()
+        reason = function.applicable(contacts.models)
+        if reason:
+            return f"metrics.{name}: {reason}"
+        expected = float(function.evaluate(contacts, gradient=False).value)
+        scale = {"distance": reach**2, "triangle_area": reach**4}.get(name, 1.0)
+        if not math.isfinite(expected) or not math.isclose(values[name], expected, rel_tol=_MATCH, abs_tol=1e-9 * scale):
+            return f"metrics.{name} = {values[name]!r} but the contacts give {expected!r}"
+    return ""
+
+
+def _check_quality(grasp: dict, values: dict, report: Report) -> str:
+    quality = grasp.get("quality")
+    if quality is None:
+        return ""
+    if not isinstance(quality, dict):
+        return "quality: must be a mapping with name, value and sense"
+    name = quality.get("name")
+    if name not in KNOWN_METRICS:
+        return f"quality.name: unknown quality function {name!r}"
+    value = quality.get("value")
+    if value is None:
+        if name in values:
+            return f"quality.value is null but metrics.{name} = {values[name]!r}"
+        return "" if isinstance(quality.get("reason"), str) else "quality.value is null without a reason"
+    value = _number(value, "quality.value")
+    if name in values:
+        if not math.isclose(value, values[name], rel_tol=1e-9, abs_tol=1e-300):
+            return f"quality.value = {value!r} but metrics.{name} = {values[name]!r}"
+    else:
+        report.skip(f"quality.value of {name} (not among the metrics)")
+    return ""
+
+
+def _check_bounds(grasp: dict, values: dict, positive: dict | None, negative: dict | None) -> str:
+    """Every stated ``[lower, upper]`` bracket: numbers, order, the metric inside, the certificate's
+    bounds inside, and the derived brackets (max_normal_force = 1/epsilon_l1, max_transfer =
+    epsilon_l2^2) consistent with the epsilon brackets."""
+    bounds = grasp.get("bounds", {})
+    bounds = {} if bounds is None else bounds
+    if not isinstance(bounds, dict):
+        return "bounds: must be a mapping of metric names to [lower, upper]"
+    metrics = grasp.get("metrics") if isinstance(grasp.get("metrics"), dict) else {}
+    brackets = {}
+    for name, interval in bounds.items():
+        key = f"bounds.{name}"
+        if name not in KNOWN_METRICS:
+            return f"{key}: unknown metric (not checkable)"
+        if not isinstance(interval, list) or len(interval) != 2:
+            return f"{key}: must be [lower, upper]"
+        if interval == [None, None] and name in metrics and metrics[name] is None:
+            continue  # an infinite bracket (max_normal_force outside force closure), null with the metric's reason
+        lower, upper = (_number(v, f"{key}[{i}]") for i, v in enumerate(interval))
+        if not lower <= upper + 1e-12 * max(1.0, abs(upper)):
+            return f"{key} = [{lower!r}, {upper!r}] is not an interval (lower end above the upper)"
+        value = values.get(name)
+        slack = 1e-9 * max(abs(lower), abs(upper)) + 1e-15
+        if value is not None and not lower - slack <= value <= upper + slack:
+            return f"metrics.{name} = {value!r} lies outside bounds.{name} = [{lower!r}, {upper!r}]"
+        brackets[name] = (lower, upper)
+    if positive is not None:
+        certified = dict(positive["epsilon_lower_bounds"])
+        certified["max_transfer"] = certified["epsilon_l2"] ** 2
+        for name, (lower, upper) in brackets.items():
+            if name in certified and upper < certified[name] * (1 - 1e-7):
+                return f"bounds.{name} upper end {upper!r} is below the certified lower bound {certified[name]!r}"
+        if "max_normal_force" in brackets:
+            lower, upper = brackets["max_normal_force"]
+            if not 0 < upper or lower > (1 + 1e-7) / certified["epsilon_l1"]:
+                return f"bounds.max_normal_force = [{lower!r}, {upper!r}] misses the certified upper bound {1 / certified['epsilon_l1']!r}"
+    if negative is not None:
+        for name in EPSILONS + ("max_transfer",):
+            if name in brackets and brackets[name][0] > 1e-7:
+                return f"bounds.{name} lower end {brackets[name][0]!r} > 0 contradicts the negative certificate"
+        if "max_normal_force" in brackets:
+            return "bounds.max_normal_force is finite but the grasp is not force closure"
+    if "epsilon_l1" in brackets and "max_normal_force" in brackets:
+        (lower, upper), (g_lower, g_upper) = brackets["epsilon_l1"], brackets["max_normal_force"]
+        if not (_agrees(g_lower * upper, 1.0) and _agrees(g_upper * lower, 1.0)):
+            return f"bounds.max_normal_force = [{g_lower!r}, {g_upper!r}] but 1 / bounds.epsilon_l1 is [{1 / upper!r}, {1 / lower if lower > 0 else math.inf!r}]"
+    if "epsilon_l2" in brackets and "max_transfer" in brackets:
+        (lower, upper), (t_lower, t_upper) = brackets["epsilon_l2"], brackets["max_transfer"]
+        if not (_agrees(t_lower, lower**2, scale=1.0) and _agrees(t_upper, upper**2, scale=1.0)):
+            return f"bounds.max_transfer = [{t_lower!r}, {t_upper!r}] but bounds.epsilon_l2 squared is [{lower**2!r}, {upper**2!r}]"
+    return ""
+
+
+def check_grasp(contacts: ContactSet, grasp: dict, tolerances: Tolerances = DEFAULT, report: Report | None = None) -> str:
+    """Re-check one grasp: its certificate, then every metric, bracket and the quality it states.
+    ``""`` when everything holds, else the first failure."""
+    report = Report() if report is None else report
     certificate = grasp.get("certificate")
     if not isinstance(certificate, dict):
         return "no certificate"
     kind = certificate.get("kind")
     claimed = grasp.get("force_closure")
-    metrics = grasp.get("metrics", {}) or {}
+    positive = negative = None
     if kind == "force_closure":
         if claimed is not True:
             return f"force_closure is {claimed!r} but the certificate is positive"
-        try:
-            x = np.concatenate([np.asarray(f, dtype=float) for f in certificate["internal_force"]])
-        except (KeyError, TypeError, ValueError):
-            return "certificate.internal_force is missing or malformed"
-        if x.shape != (contacts.offsets[-1],):
-            return f"certificate.internal_force has {x.size} numbers, the contacts need {contacts.offsets[-1]}"
-        numbers = positive_numbers(contacts, x, tolerances)
-        if not numbers["holds"]:
-            return numbers["failure"]
-        for key in ("sigma_min", "margin"):
-            if key not in certificate or not _close(certificate[key], numbers[key]):
-                return f"certificate.{key} = {certificate.get(key)!r} but the contacts give {numbers[key]!r}"
-        scale = float(np.linalg.norm(x))
-        stored_residual = certificate.get("residual")
-        if not isinstance(stored_residual, (int, float)) or abs(stored_residual - numbers["residual"]) > 1e-9 * scale:
-            return f"certificate.residual = {stored_residual!r} but the contacts give |G x| = {numbers['residual']!r}"
-        stored = certificate.get("inscribed_radius", [])
-        if len(stored) != contacts.count or not all(_close(a, b) for a, b in zip(stored, numbers["inscribed_radius"])):
-            return f"certificate.inscribed_radius = {stored!r} but the contacts give {numbers['inscribed_radius']!r}"
-        stored_bounds = certificate.get("epsilon_lower_bounds", {})
-        for name in EPSILONS:
-            recomputed = numbers["epsilon_lower_bounds"][name]
-            if name not in stored_bounds or not _close(stored_bounds[name], recomputed):
-                return f"certificate.epsilon_lower_bounds.{name} = {stored_bounds.get(name)!r} but the contacts give {recomputed!r}"
-            value = metrics.get(name)
-            if isinstance(value, (int, float)) and value < recomputed * (1 - 1e-7):
-                return f"metrics.{name} = {value!r} is below its certified lower bound {recomputed!r}"
-            interval = (grasp.get("bounds") or {}).get(name)
-            upper = interval[1] if isinstance(interval, list) and len(interval) == 2 else None
-            if isinstance(upper, (int, float)) and upper < recomputed * (1 - 1e-7):
-                return f"bounds.{name} upper end {interval[1]!r} is below the certified lower bound {recomputed!r}"
-        margin = metrics.get("fc_margin")
-        if isinstance(margin, (int, float)) and not math.isclose(margin, numbers["margin"], rel_tol=1e-6, abs_tol=1e-8):
-            return f"metrics.fc_margin = {margin!r} but the internal force has margin {numbers['margin']!r}"
-        return ""
-    if kind == "not_force_closure":
+        failure, positive = _positive(contacts, certificate, tolerances)
+    elif kind == "not_force_closure":
         if claimed is not False:
             return f"force_closure is {claimed!r} but the certificate is negative"
-        try:
-            d = np.asarray(certificate["direction"], dtype=float)
-        except (KeyError, TypeError, ValueError):
-            return "certificate.direction is missing or malformed"
-        if d.shape != (6,):
-            return "certificate.direction must have 6 numbers"
-        source = certificate.get("source", "margin_dual")
-        numbers = negative_numbers(contacts, d, source, tolerances)
-        if not numbers["holds"]:
-            return numbers["failure"]
-        stored = certificate.get("polar_margin", [])
-        if len(stored) != contacts.count or not all(_close(a, b) for a, b in zip(stored, numbers["polar_margin"])):
-            return f"certificate.polar_margin = {stored!r} but the contacts give {numbers['polar_margin']!r}"
-        margin = metrics.get("fc_margin")
-        if source != "rank_deficiency" and isinstance(margin, (int, float)) and margin > 1e-7:
-            return f"metrics.fc_margin = {margin!r} > 0 contradicts the negative certificate"
-        for name in EPSILONS:
-            value = metrics.get(name)
-            if isinstance(value, (int, float)) and value > 1e-7:
-                return f"metrics.{name} = {value!r} > 0 contradicts the negative certificate"
-        g3 = metrics.get("min_analytic_center")
-        if isinstance(g3, (int, float)) and not isinstance(g3, bool):
-            return f"metrics.min_analytic_center = {g3!r} is finite but the grasp is not force closure"
-        return ""
-    return f"unknown certificate kind {kind!r}"
+        failure, negative = _negative(contacts, certificate, tolerances)
+    else:
+        return f"certificate.kind: unknown certificate kind {kind!r} (force_closure or not_force_closure)"
+    if failure:
+        return failure
+    values = _stated_metrics(grasp)
+    return (
+        _check_metrics(contacts, grasp, values, positive, negative, report)
+        or _check_bounds(grasp, values, positive, negative)
+        or _check_quality(grasp, values, report)
+    )
+
+
+def check_certificate(contacts: ContactSet, grasp: dict, tolerances: Tolerances = DEFAULT) -> str:
+    """Re-check one grasp's certificate (and what it states); ``""`` when it holds, else the first failure."""
+    try:
+        return check_grasp(contacts, grasp, tolerances)
+    except CheckFailure as error:
+        return str(error)
 
 
 def marked_uncertified(grasp: dict) -> str:
@@ -335,23 +598,119 @@ def marked_uncertified(grasp: dict) -> str:
     return ""
 
 
-def verify_result(data: dict, tolerances: Tolerances = DEFAULT) -> Report:
-    """Re-check every grasp's certificate of a result (as loaded from JSON).
+# -- the contacts on the object ------------------------------------------------------------------
+@dataclass
+class ObjectCheck:
+    """The rebuilt object of a result's job, and the on-surface tolerances.
+
+    ``surface`` is None when the object cannot be rebuilt; ``reason`` then says why (reported as
+    "not checked", never a failure). ``distance`` is relative to :func:`tolerance_size`,
+    ``angle`` in radians.
+    """
+
+    surface: object = None
+    reason: str = ""
+    distance: float = DEFAULT.surface_distance
+    angle: float = math.radians(DEFAULT.surface_normal_degrees)
+
+    def failure(self, points: np.ndarray, normals: np.ndarray) -> str:
+        """``""`` when every contact lies on the object with the surface's normal, else the first that does not."""
+        size = tolerance_size(self.surface)
+        try:
+            distance, angle = surface_deviation(self.surface, points, normals)
+        except SurfaceError as error:
+            return f"contacts: cannot be placed on the object ({error})"
+        for i in range(len(points)):
+            if not distance[i] <= self.distance * size:
+                return (
+                    f"contacts[{i}].point is {distance[i]:.6g} from the object's surface "
+                    f"(tolerance {self.distance:g} x size {size:.6g})"
+                )
+            if not angle[i] <= self.angle:
+                return (
+                    f"contacts[{i}].normal is {math.degrees(angle[i]):.6g} degrees from the surface normal "
+                    f"(tolerance {math.degrees(self.angle):g} degrees)"
+                )
+        return ""
+
+
+def object_check(data: dict, path=None, distance: float = DEFAULT.surface_distance, degrees: float = DEFAULT.surface_normal_degrees) -> ObjectCheck:
+    """Rebuild the object of a result's ``job`` (parametric surfaces, meshes and CSG workpieces; no
+    optimiser and no solver). A relative mesh path is tried against the result file's folder and
+    the working directory."""
+    check = ObjectCheck(distance=distance, angle=math.radians(degrees))
+    job = data.get("job")
+    if not isinstance(job, dict) or "object" not in job:
+        check.reason = "the result records no job object"
+        return check
+    from .errors import SpecError
+    from .spec import parse_job
+    from .surfaces.build import build_surface
+
+    file = str(path) if path is not None else "<result>"
+    try:
+        spec = parse_job(job, file)
+    except SpecError as error:
+        check.reason = f"the job cannot be read ({error.key}: {error.message})"
+        return check
+    folders = [Path(path).parent] if path is not None else []
+    folders.append(Path.cwd())
+    last = ""
+    for folder in folders:
+        try:
+            check.surface = build_surface(spec, file, folder)
+            return check
+        except SpecError as error:
+            last = error.message
+        except Exception as error:  # a mesh library's own error: reported, never a traceback
+            last = f"{type(error).__name__}: {error}"
+    check.reason = f"the object cannot be rebuilt ({last})"
+    return check
+
+
+def verify_result(data: dict, tolerances: Tolerances = DEFAULT, objects: ObjectCheck | None = None) -> Report:
+    """Re-check every grasp of a result (as loaded from JSON).
 
     A grasp marked as uncertified (:func:`marked_uncertified`) is listed in the report's
-    ``uncertified`` and not checked; every other grasp must carry a certificate that holds."""
+    ``uncertified`` and not checked; every other grasp must carry a certificate that holds and
+    state only metrics, brackets and a quality that agree with it. With ``objects`` (see
+    :func:`object_check`) every contact must also lie on the job's object; when the object could
+    not be rebuilt this is listed in ``not_checked``.
+
+    Raises
+    ------
+    ResultFormatError
+        The document is not shaped like a result (no grasp objects, no contact lists).
+    """
     report = Report()
-    job = data.get("job", {})
-    frame = data.get("frame", {}) if isinstance(data.get("frame"), dict) else {}
+    job = data.get("job") if isinstance(data.get("job"), dict) else {}
+    frame = data.get("frame") if isinstance(data.get("frame"), dict) else {}
+    if objects is not None and objects.surface is None:
+        report.skip(f"contacts on the object: {objects.reason}")
+    if objects is not None and objects.surface is not None and "center_of_mass" in frame:
+        try:
+            center = _vector(frame["center_of_mass"], 3, "frame.center_of_mass")
+        except CheckFailure as error:
+            return report.fail(str(error))
+        expected = objects.surface.center_of_mass
+        if np.linalg.norm(center - expected) > objects.distance * tolerance_size(objects.surface):
+            return report.fail(f"frame.center_of_mass = {center.tolist()!r} but the object's is {expected.tolist()!r}")
     for index, grasp in enumerate(data["grasps"]):
         where = f"grasps[{index}]"
         if not isinstance(grasp, dict):
             raise ResultFormatError(f"{where}: a grasp must be a mapping")
+        for extra in ("fixture", "gripper"):
+            if extra in grasp:
+                report.skip(f"grasps[].{extra} (its own measures)")
         reason = marked_uncertified(grasp)
         certificate = grasp.get("certificate") if isinstance(grasp.get("certificate"), dict) else {}
         try:
             contacts = _contacts_of(grasp, job, frame, certificate, where)  # marked grasps too: unit normals
-            failure = "" if reason else check_certificate(contacts, grasp, tolerances)
+            failure = ""
+            if objects is not None and objects.surface is not None:
+                failure = objects.failure(contacts.points + _vector(frame.get("center_of_mass", [0.0] * 3), 3, "frame.center_of_mass"), contacts.normals)
+            if not failure and not reason:
+                failure = check_grasp(contacts, grasp, tolerances, report)
         except CheckFailure as error:
             failure = str(error)
         if reason and not failure:
@@ -360,5 +719,5 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT) -> Report:
         report.checked += 1
         if failure:
             rank = grasp.get("rank", index + 1)
-            return report.fail(f"{where} (rank {rank}): {failure}")
+            return report.fail(f"{where} (rank {rank!r}): {failure}")
     return report
