@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .checks import ValueCheckError, check_number, check_vector
-from .cones import components, cone_value, inscribed_radius, polar_margin
+from .cones import components, cone_value, inscribed_radius, polar_margin, project, slice_support
 from .contacts import ContactModel, ContactSet, cone_axis, grasp_map
 from .errors import SurfaceError
 from .quality import classical, positioning, simplified  # closed forms only: the registry would load every solver
@@ -158,6 +158,32 @@ def negative_numbers(contacts: ContactSet, d: np.ndarray, source: str, tolerance
     return numbers
 
 
+def epsilon_upper_estimates(contacts: ContactSet, samples: int = 64) -> dict:
+    """Upper bounds on the three epsilons: ``epsilon = min_{|d| = 1} h(d) <= h(d)`` for any unit
+    wrench direction d, with the support functions in closed form (MATH.md section 4):
+    ``h_l1 = max_i S_i(G^T d)``, ``h_linf = sum_i S_i(G^T d)`` (S_i the support of contact i's
+    unit-normal-force slice) and ``h_l2 = |Proj_FC(G^T d)|``. The directions are the 12 signed
+    axes and ``samples`` fixed pseudo-random ones (seed 0), so the numbers are reproducible.
+    """
+    G = grasp_map(contacts)
+    rng = np.random.default_rng(0)
+    directions = np.concatenate([np.eye(6), -np.eye(6), rng.normal(size=(samples, 6))])
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    best = {name: math.inf for name in EPSILONS}
+    with np.errstate(all="ignore"):  # the elliptic projection's bisection may touch its pole
+        for d in directions:
+            c = G.T @ d
+            support = slice_support(contacts, c)[0]
+            for name, value in (
+                ("epsilon_l1", np.max(support)),
+                ("epsilon_linf", np.sum(support)),
+                ("epsilon_l2", np.linalg.norm(project(contacts, c))),
+            ):
+                if np.isfinite(value):
+                    best[name] = min(best[name], float(value))
+    return best
+
+
 # -- reading a result file ---------------------------------------------------------------------
 #: metric names a result may state (CONTRACT.md's table, and the fixtures' d_optimality)
 KNOWN_METRICS = (
@@ -177,6 +203,8 @@ RECOMPUTED = {
 SOURCES = ("margin_dual", "no_internal_force", "rank_deficiency")
 _POSITIVE_KEYS = ("kind", "torque_scale", "internal_force", "inscribed_radius", "residual", "sigma_min", "margin", "epsilon_lower_bounds")
 _NEGATIVE_KEYS = ("kind", "torque_scale", "source", "direction", "polar_margin", "sigma_min")
+#: metrics that are +inf outside force closure: the upper end of their bracket may be null
+_INFINITE_UPPER = ("max_normal_force", "min_analytic_center")
 #: at most this many contacts per grasp are read (a guard against absurd files)
 MAX_CONTACTS = 256
 
@@ -445,6 +473,13 @@ def _check_metrics(contacts: ContactSet, grasp: dict, values: dict, positive: di
     for name in EPSILONS:
         if name in values and values[name] < -1e-12:
             return f"metrics.{name} = {values[name]!r} is negative"
+    upper = epsilon_upper_estimates(contacts)
+    upper["max_transfer"] = upper["epsilon_l2"] ** 2
+    for name in EPSILONS + ("max_transfer",):
+        if name in values and values[name] > upper[name] * (1 + 1e-7) + 1e-12:
+            return f"metrics.{name} = {values[name]!r} is above {upper[name]!r}, the value of its support function at a sampled direction"
+    if "max_normal_force" in values and upper["epsilon_l1"] > 0 and values["max_normal_force"] < (1 - 1e-7) / upper["epsilon_l1"]:
+        return f"metrics.max_normal_force = {values['max_normal_force']!r} is below {1 / upper['epsilon_l1']!r}, 1 / the support function at a sampled direction"
     if "epsilon_l2" in values and "max_transfer" in values and not _agrees(values["max_transfer"], values["epsilon_l2"] ** 2):
         return f"metrics.max_transfer = {values['max_transfer']!r} but epsilon_l2 squared is {values['epsilon_l2'] ** 2!r}"
     if "epsilon_l1" in values and "max_normal_force" in values:
@@ -470,6 +505,13 @@ def _check_metrics(contacts: ContactSet, grasp: dict, values: dict, positive: di
     return ""
 
 
+def _reciprocal(a: float, b: float) -> bool:
+    """``a = 1 / b`` (to 1e-7), with ``1 / 0 = inf``."""
+    if b <= 0 or a == math.inf:
+        return b <= 0 and a == math.inf
+    return _agrees(a * b, 1.0)
+
+
 def _check_quality(grasp: dict, values: dict, report: Report) -> str:
     quality = grasp.get("quality")
     if quality is None:
@@ -493,7 +535,7 @@ def _check_quality(grasp: dict, values: dict, report: Report) -> str:
     return ""
 
 
-def _check_bounds(grasp: dict, values: dict, positive: dict | None, negative: dict | None) -> str:
+def _check_bounds(contacts: ContactSet, grasp: dict, values: dict, positive: dict | None, negative: dict | None) -> str:
     """Every stated ``[lower, upper]`` bracket: numbers, order, the metric inside, the certificate's
     bounds inside, and the derived brackets (max_normal_force = 1/epsilon_l1, max_transfer =
     epsilon_l2^2) consistent with the epsilon brackets."""
@@ -510,8 +552,13 @@ def _check_bounds(grasp: dict, values: dict, positive: dict | None, negative: di
         if not isinstance(interval, list) or len(interval) != 2:
             return f"{key}: must be [lower, upper]"
         if interval == [None, None] and name in metrics and metrics[name] is None:
-            continue  # an infinite bracket (max_normal_force outside force closure), null with the metric's reason
-        lower, upper = (_number(v, f"{key}[{i}]") for i, v in enumerate(interval))
+            if name in _INFINITE_UPPER:
+                brackets[name] = (math.inf, math.inf)  # outside force closure: 1 / 0, null with the metric's reason
+            continue
+        if name in _INFINITE_UPPER and interval[1] is None:
+            lower, upper = _number(interval[0], f"{key}[0]"), math.inf  # 1 / 0: written as null
+        else:
+            lower, upper = (_number(v, f"{key}[{i}]") for i, v in enumerate(interval))
         if not lower <= upper + 1e-12 * max(1.0, abs(upper)):
             return f"{key} = [{lower!r}, {upper!r}] is not an interval (lower end above the upper)"
         value = values.get(name)
@@ -529,15 +576,22 @@ def _check_bounds(grasp: dict, values: dict, positive: dict | None, negative: di
             lower, upper = brackets["max_normal_force"]
             if not 0 < upper or lower > (1 + 1e-7) / certified["epsilon_l1"]:
                 return f"bounds.max_normal_force = [{lower!r}, {upper!r}] misses the certified upper bound {1 / certified['epsilon_l1']!r}"
+    upper = epsilon_upper_estimates(contacts)
+    upper["max_transfer"] = upper["epsilon_l2"] ** 2
+    for name, (lower, _) in brackets.items():
+        if name in upper and lower > upper[name] * (1 + 1e-7) + 1e-12:
+            return f"bounds.{name} lower end {lower!r} is above {upper[name]!r}, the value of its support function at a sampled direction"
+    if "max_normal_force" in brackets and upper["epsilon_l1"] > 0 and brackets["max_normal_force"][1] < (1 - 1e-7) / upper["epsilon_l1"]:
+        return f"bounds.max_normal_force upper end {brackets['max_normal_force'][1]!r} is below 1 / the support function at a sampled direction"
     if negative is not None:
         for name in EPSILONS + ("max_transfer",):
             if name in brackets and brackets[name][0] > 1e-7:
                 return f"bounds.{name} lower end {brackets[name][0]!r} > 0 contradicts the negative certificate"
-        if "max_normal_force" in brackets:
+        if "max_normal_force" in brackets and brackets["max_normal_force"][0] < math.inf:
             return "bounds.max_normal_force is finite but the grasp is not force closure"
     if "epsilon_l1" in brackets and "max_normal_force" in brackets:
         (lower, upper), (g_lower, g_upper) = brackets["epsilon_l1"], brackets["max_normal_force"]
-        if not (_agrees(g_lower * upper, 1.0) and _agrees(g_upper * lower, 1.0)):
+        if not (_reciprocal(g_lower, upper) and _reciprocal(g_upper, lower)):
             return f"bounds.max_normal_force = [{g_lower!r}, {g_upper!r}] but 1 / bounds.epsilon_l1 is [{1 / upper!r}, {1 / lower if lower > 0 else math.inf!r}]"
     if "epsilon_l2" in brackets and "max_transfer" in brackets:
         (lower, upper), (t_lower, t_upper) = brackets["epsilon_l2"], brackets["max_transfer"]
@@ -571,7 +625,7 @@ def check_grasp(contacts: ContactSet, grasp: dict, tolerances: Tolerances = DEFA
     values = _stated_metrics(grasp)
     return (
         _check_metrics(contacts, grasp, values, positive, negative, report)
-        or _check_bounds(grasp, values, positive, negative)
+        or _check_bounds(contacts, grasp, values, positive, negative)
         or _check_quality(grasp, values, report)
     )
 
@@ -613,9 +667,20 @@ class ObjectCheck:
     distance: float = DEFAULT.surface_distance
     angle: float = math.radians(DEFAULT.surface_normal_degrees)
 
-    def failure(self, points: np.ndarray, normals: np.ndarray) -> str:
-        """``""`` when every contact lies on the object with the surface's normal, else the first that does not."""
+    def failure(self, points: np.ndarray, normals: np.ndarray, entries=()) -> str:
+        """``""`` when every contact lies on the object with the surface's normal (and its
+        ``coords``, where stated, give the same point), else the first that does not."""
         size = tolerance_size(self.surface)
+        for i, entry in enumerate(entries):
+            if "coords" not in entry:
+                continue
+            coords = _vector(entry["coords"], 2, f"contacts[{i}].coords")
+            if not self.surface.has_coords:
+                return f"contacts[{i}].coords: the object has no surface coordinates"
+            there = self.surface.at_coords(coords[None, :]).points[0]
+            gap = float(np.linalg.norm(there - points[i]))
+            if not gap <= self.distance * size:
+                return f"contacts[{i}].coords disagree with point: the surface point there is {gap:.6g} away"
         try:
             distance, angle = surface_deviation(self.surface, points, normals)
         except SurfaceError as error:
@@ -708,7 +773,12 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT, objects: ObjectC
             contacts = _contacts_of(grasp, job, frame, certificate, where)  # marked grasps too: unit normals
             failure = ""
             if objects is not None and objects.surface is not None:
-                failure = objects.failure(contacts.points + _vector(frame.get("center_of_mass", [0.0] * 3), 3, "frame.center_of_mass"), contacts.normals)
+                center = _vector(frame.get("center_of_mass", [0.0] * 3), 3, "frame.center_of_mass")
+                failure = objects.failure(contacts.points + center, contacts.normals, grasp["contacts"])
+            else:
+                for i, entry in enumerate(grasp["contacts"]):
+                    if "coords" in entry:
+                        _vector(entry["coords"], 2, f"contacts[{i}].coords")
             if not failure and not reason:
                 failure = check_grasp(contacts, grasp, tolerances, report)
         except CheckFailure as error:
