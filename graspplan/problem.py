@@ -13,7 +13,7 @@ import numpy as np
 
 from . import quality as quality_registry
 from .contacts import ContactModel, ContactSet
-from .errors import SpecError, SurfaceError
+from .errors import SpecError
 from .quality.base import Evaluation, QualityFunction
 from .spec import Job
 from .surfaces import Surface, SurfaceSample, riemannian_gradient

@@ -31,10 +31,21 @@ from pathlib import Path
 import numpy as np
 
 from .checks import ValueCheckError, check_number, check_vector
-from .cones import components, cone_value, inscribed_radius, polar_margin, project, slice_support
+from .cones import (
+    components,
+    cone_value,
+    inscribed_radius,
+    polar_margin,
+    project,
+    slice_support,
+)
 from .contacts import ContactModel, ContactSet, cone_axis, grasp_map
 from .errors import SurfaceError
-from .quality import classical, positioning, simplified  # closed forms only: the registry would load every solver
+from .quality import (  # closed forms only: the registry would load every solver
+    classical,
+    positioning,
+    simplified,
+)
 from .surfaces.build import surface_deviation, tolerance_size
 from .tolerances import DEFAULT, Tolerances
 
@@ -482,19 +493,18 @@ def _check_metrics(contacts: ContactSet, grasp: dict, values: dict, positive: di
         return f"metrics.max_normal_force = {values['max_normal_force']!r} is below {1 / upper['epsilon_l1']!r}, 1 / the support function at a sampled direction"
     if "epsilon_l2" in values and "max_transfer" in values and not _agrees(values["max_transfer"], values["epsilon_l2"] ** 2):
         return f"metrics.max_transfer = {values['max_transfer']!r} but epsilon_l2 squared is {values['epsilon_l2'] ** 2!r}"
-    if "epsilon_l1" in values and "max_normal_force" in values:
-        if not _agrees(values["max_normal_force"] * values["epsilon_l1"], 1.0):
-            return f"metrics.max_normal_force = {values['max_normal_force']!r} but 1 / epsilon_l1 is {1 / values['epsilon_l1']!r}"
+    if "epsilon_l1" in values and "max_normal_force" in values and not _agrees(values["max_normal_force"] * values["epsilon_l1"], 1.0):
+        return f"metrics.max_normal_force = {values['max_normal_force']!r} but 1 / epsilon_l1 is {1 / values['epsilon_l1']!r}"
     if "min_singular_value" in values:
         singular = singular_values(grasp_map(contacts))
         expected = float(singular[-1]) if contacts.offsets[-1] >= 6 else 0.0
         if not _agrees(values["min_singular_value"], expected, scale=1e2 * max(1.0, float(singular[0]))):
             return f"metrics.min_singular_value = {values['min_singular_value']!r} but the contacts give {expected!r}"
     reach = float(np.max(np.linalg.norm(contacts.points, axis=1))) or 1.0
-    for name in RECOMPUTED:
+    for name, quality_class in RECOMPUTED.items():
         if name not in values:
             continue
-        function = RECOMPUTED[name]()
+        function = quality_class()
         reason = function.applicable(contacts.models)
         if reason:
             return f"metrics.{name}: {reason}"
@@ -727,7 +737,7 @@ def object_check(data: dict, path=None, distance: float = DEFAULT.surface_distan
             return check
         except SpecError as error:
             last = error.message
-        except Exception as error:  # a mesh library's own error: reported, never a traceback
+        except Exception as error:  # noqa: BLE001  (a mesh library's own error: reported, never a traceback)
             last = f"{type(error).__name__}: {error}"
     check.reason = f"the object cannot be rebuilt ({last})"
     return check

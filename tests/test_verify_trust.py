@@ -10,11 +10,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from graspplan.cli.main import app
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from graspplan.cli.main import app
 from graspplan.evaluate import evaluate_job
 from graspplan.result import to_json
 from graspplan.spec import parse_job
@@ -341,7 +341,7 @@ def test_any_numeric_field_replaced_by_nan_inf_huge_or_a_string_is_caught(exampl
     original[path[-1]] = bad
     try:
         report = verify_result(document, objects=object_check(document))
-    except Exception as error:  # a ResultFormatError is exit 2, anything else would be a traceback
+    except Exception as error:  # noqa: BLE001  (a ResultFormatError is exit 2, anything else a traceback)
         assert type(error).__name__ == "ResultFormatError", (path, bad, error)
         return
     assert not report.ok, (path, bad)
@@ -441,3 +441,22 @@ def test_evaluate_accepts_its_own_output_and_a_settable_tolerance(tmp_path, sphe
     contacts[0]["point"][0] += 0.01  # 1e-4 x size off the sphere
     assert _evaluate(sphere_job, tmp_path, {"grasps": [{"contacts": contacts}]})[2].exit_code == 2
     assert _evaluate(sphere_job, tmp_path, {"grasps": [{"contacts": contacts}]}, "--surface-tolerance", "1e-3")[2].exit_code == 0
+
+
+def test_contacts_on_a_mesh_object_are_checked_against_the_rebuilt_mesh(tmp_path):
+    from graspplan.surfaces.build import build_surface
+
+    job = {
+        "object": {"mesh": {"path": str(ROOT / "meshes" / "ellipsoid_1_1_3.stl")}},
+        "contacts": {"count": 3, "model": "pcwf", "mu": 0.5},
+        "quality": "fc_margin",
+    }
+    surface = build_surface(parse_job(job, "job.yaml"), "job.yaml")
+    sample = surface.project([[1.0, 0.0, 0.5], [-0.5, 0.866, 0.0], [-0.5, -0.866, -0.5]])
+    contacts = [{"point": p.tolist(), "normal": n.tolist()} for p, n in zip(sample.points, sample.normals)]
+    document = _evaluated(tmp_path, job, {"grasps": [{"contacts": contacts}]})
+    _, result = _verify(tmp_path, document)
+    assert result.exit_code == 0 and "contacts on the object" not in result.stdout, result.output
+    _push_off(0, 1, 0.01, 3.0)(document)
+    _, result = _verify(tmp_path, document)
+    assert result.exit_code == 1 and "contacts[1].point is " in result.stderr, result.output
