@@ -154,8 +154,7 @@ def project(contacts: ContactSet, y: np.ndarray) -> np.ndarray:
 
     PCWF in closed form (Moreau): keep inside; 0 in the polar cone; else
     ``((s + mu t) / (1 + mu^2)) (nu + mu e_t)``. FPC: ``max(c, 0)``. SFCE: the elliptic cone has no
-    closed form; the multiplier of ``|D u| = s`` is found by bisection on its scalar secular
-    equation (to machine precision).
+    closed form: :func:`project_elliptic`.
     """
     out = np.zeros_like(y, dtype=float)
     s, tangential, torsion = components(contacts, y)
@@ -175,44 +174,59 @@ def project(contacts: ContactSet, y: np.ndarray) -> np.ndarray:
                 e_t = tangential[i] / t[i]
                 out[j : j + 3] = (s[i] + mu * t[i]) / (1.0 + mu * mu) * (nu[i] + mu * e_t)
         else:
-            sp, tp, taup = _project_elliptic(s[i], t[i], torsion[i], contacts.mu[i], contacts.torsion_mu[i])
+            sp, tp, taup = (float(v) for v in project_elliptic(s[i], t[i], torsion[i], contacts.mu[i], contacts.torsion_mu[i]))
             e_t = tangential[i] / t[i] if t[i] > 0 else np.zeros(3)
             out[j : j + 3] = sp * nu[i] + tp * e_t
             out[j + 3] = taup
     return out
 
 
-def _project_elliptic(s0, a0, b0, mu, mt):
-    """Project ``(s0, a0, b0)`` (a0 >= 0) onto ``{ sqrt(a^2/mu^2 + b^2/mt^2) <= s }``."""
-    d1, d2 = 1.0 / mu, 1.0 / mt
-    if np.hypot(a0 * d1, b0 * d2) <= s0:
-        return s0, a0, b0
-    if np.hypot(a0 / d1, b0 / d2) <= -s0:
-        return 0.0, 0.0, 0.0
+def project_elliptic(s0, a0, b0, mu: float, mt: float, iterations: int = 80):
+    """Euclidean projection of ``(s0, a0, b0)`` (arrays, ``a0 >= 0``) onto the soft-finger cone
+    ``{ sqrt(a^2 / mu^2 + b^2 / mt^2) <= s }`` (s the normal part, a the tangential magnitude,
+    b the torsion). The one home of this projection (support functions and certificates use it).
 
-    # KKT of min (s - s0)^2 + (a - a0)^2 + (b - b0)^2 on the boundary, multiplier lam:
-    # s = s0 / (1 - lam), a = a0 / (1 + lam d1^2), b = b0 / (1 + lam d2^2), with
-    # psi(lam) = (a d1)^2 + (b d2)^2 - s^2 = 0, s >= 0. Search lam in (0, 1) when s0 > 0 and
-    # in (1, inf) when s0 < 0 (psi changes sign once on each interval).
-    def psi(lam):
-        return (a0 * d1 / (1 + lam * d1 * d1)) ** 2 + (b0 * d2 / (1 + lam * d2 * d2)) ** 2 - (s0 / (1 - lam)) ** 2
+    Inside: kept. In the polar cone ``sqrt(mu^2 a0^2 + mt^2 b0^2) <= -s0``: 0. Otherwise the KKT
+    conditions on the boundary with multiplier lam give ``s = s0 / (1 - lam)``,
+    ``a = a0 / (1 + lam / mu^2)``, ``b = b0 / (1 + lam / mt^2)``. The root is sought in s, not in
+    lam: with ``lam = 1 - s0 / s`` nothing cancels when s0 is small against the tangential and
+    torsional parts (lam -> 1, where a search in lam loses every digit of ``1 - lam``: a
+    pure-torsion direction then gave support values 12 % off). ``phi(s) = a^2/mu^2 + b^2/mt^2 - s^2``
+    is positive at ``s = max(s0, 0)`` and negative beyond the projection's s, which is at most
+    ``|(s0, a0, b0)|``; bisection there, to the last bits.
 
-    if s0 == 0.0:
-        a, b = a0 / (1 + d1 * d1), b0 / (1 + d2 * d2)
-        return float(np.hypot(a * d1, b * d2)), a, b
-    if s0 > 0:
-        lo, hi, rising = 0.0, 1.0, False  # psi > 0 at lo, -> -inf at hi
-    else:
-        lo, hi, rising = 1.0, 2.0, True  # psi -> -inf at lo, > 0 far enough out
-        while psi(hi) <= 0:
-            hi *= 2.0
-    for _ in range(200):
-        lam = 0.5 * (lo + hi)
-        if lam == lo or lam == hi:
-            break
-        if (psi(lam) > 0) != rising:
-            lo = lam
-        else:
-            hi = lam
-    lam = 0.5 * (lo + hi)
-    return s0 / (1 - lam), a0 / (1 + lam * d1 * d1), b0 / (1 + lam * d2 * d2)
+    Returns
+    -------
+    s, a, b : arrays like s0
+    """
+    s0, a0, b0 = (np.asarray(v, dtype=float) for v in np.broadcast_arrays(s0, a0, b0))
+    # the projection is positively homogeneous: work on the input scaled to a largest part of 1,
+    # so that no square under- or overflows (parts of 1e-240 or 1e200 project like the rest)
+    scale = np.maximum(np.maximum(np.abs(s0), np.abs(a0)), np.abs(b0))
+    scale = np.where(scale > 0, scale, 1.0)
+    s0, a0, b0 = s0 / scale, a0 / scale, b0 / scale
+    d1, d2 = 1.0 / mu**2, 1.0 / mt**2
+    inside = np.hypot(a0 / mu, b0 / mt) <= s0
+    polar = np.hypot(a0 * mu, b0 * mt) <= -s0
+    boundary = ~inside & ~polar
+
+    def parts(s):
+        lam = 1.0 - np.divide(s0, s, out=np.full_like(s, -np.inf), where=s > 0)
+        return a0 / (1.0 + lam * d1), b0 / (1.0 + lam * d2)
+
+    lo = np.maximum(s0, 0.0)
+    hi = np.sqrt(s0 * s0 + a0 * a0 + b0 * b0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _ in range(iterations):
+            mid = 0.5 * (lo + hi)
+            a, b = parts(mid)
+            positive = a * a * d1 + b * b * d2 - mid * mid > 0
+            lo = np.where(positive, mid, lo)
+            hi = np.where(positive, hi, mid)
+        s = 0.5 * (lo + hi)
+        a, b = parts(s)
+    # s = 0 only where the input was 0 (then inside); a non-finite part cannot come out of a finite input
+    s = np.where(inside, s0, np.where(boundary, s, 0.0)) * scale
+    a = np.where(inside, a0, np.where(boundary, a, 0.0)) * scale
+    b = np.where(inside, b0, np.where(boundary, b, 0.0)) * scale
+    return s, a, b

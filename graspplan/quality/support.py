@@ -21,6 +21,7 @@ import enum
 
 import numpy as np
 
+from ..cones import project_elliptic
 from ..contacts import ContactModel, ContactSet, grasp_map
 from . import compiled as kernels
 
@@ -180,7 +181,8 @@ class SupportFunction:
 
 
 def project_batch(contacts: ContactSet, C: np.ndarray) -> np.ndarray:
-    """Euclidean projection of each row of C (m, n) onto FC (closed forms; SFCE by bisection)."""
+    """Euclidean projection of each row of C (m, n) onto FC (closed forms; SFCE:
+    :func:`graspplan.cones.project_elliptic`)."""
     out = np.zeros_like(C, dtype=float)
     offsets = contacts.offsets
     nu = -contacts.normals
@@ -203,54 +205,7 @@ def project_batch(contacts: ContactSet, C: np.ndarray) -> np.ndarray:
             block = np.where(inside[:, None], f, np.where(polar[:, None], 0.0, boundary))
             out[:, j : j + 3] = block
         else:
-            sp, tp, taup = _project_elliptic_batch(s, t, C[:, j + 3], mu, contacts.torsion_mu[i])
+            sp, tp, taup = project_elliptic(s, t, C[:, j + 3], mu, contacts.torsion_mu[i])
             out[:, j : j + 3] = sp[:, None] * nu[i] + tp[:, None] * e_t
             out[:, j + 3] = taup
     return out
-
-
-def _project_elliptic_batch(s0, a0, b0, mu, mt, iterations: int = 100):
-    """Vectorised projection of ``(s0, a0, b0)`` (a0 >= 0) onto ``{sqrt(a^2/mu^2 + b^2/mt^2) <= s}``.
-
-    KKT on the boundary with multiplier lam: ``s = s0 / (1 - lam)``, ``a = a0 / (1 + lam/mu^2)``,
-    ``b = b0 / (1 + lam/mt^2)`` and ``psi(lam) = a^2/mu^2 + b^2/mt^2 - s^2 = 0``; lam lies in (0, 1)
-    when s0 > 0 and in (1, inf) when s0 < 0, and psi changes sign once there (bisection).
-    """
-    d1, d2 = 1.0 / mu**2, 1.0 / mt**2
-    inside = np.hypot(a0 / mu, b0 / mt) <= s0
-    polar = np.hypot(a0 * mu, b0 * mt) <= -s0
-
-    def parts(lam):
-        return s0 / (1.0 - lam), a0 / (1.0 + lam * d1), b0 / (1.0 + lam * d2)
-
-    def psi(lam):
-        s, a, b = parts(lam)
-        return a * a * d1 + b * b * d2 - s * s
-
-    positive = s0 > 0
-    lo = np.where(positive, 0.0, 1.0)
-    hi = np.where(positive, 1.0, 2.0)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for _ in range(200):  # bracket the root for s0 < 0
-            grow = ~positive & ~inside & ~polar & (psi(hi) <= 0)
-            if not grow.any():
-                break
-            hi = np.where(grow, 2.0 * hi, hi)
-        for _ in range(iterations):
-            lam = 0.5 * (lo + hi)
-            value = psi(lam)
-            # psi decreases on (0, 1) and increases on (1, inf)
-            move_lo = np.where(positive, value > 0, value <= 0)
-            lo = np.where(move_lo, lam, lo)
-            hi = np.where(move_lo, hi, lam)
-        s, a, b = parts(0.5 * (lo + hi))
-    # s0 == 0, or s0 so small against the tangential part that 1 - lam rounds to 0: the limit
-    zero = (s0 == 0) | ~(np.isfinite(s) & np.isfinite(a) & np.isfinite(b))
-    a_zero, b_zero = a0 / (1.0 + d1), b0 / (1.0 + d2)
-    s = np.where(zero, np.sqrt(a_zero**2 * d1 + b_zero**2 * d2), s)
-    a = np.where(zero, a_zero, a)
-    b = np.where(zero, b_zero, b)
-    s = np.where(inside, s0, np.where(polar, 0.0, s))
-    a = np.where(inside, a0, np.where(polar, 0.0, a))
-    b = np.where(inside, b0, np.where(polar, 0.0, b))
-    return s, a, b
