@@ -30,7 +30,7 @@ def cluster():
 @pytest.fixture(scope="module")
 def jobs(tmp_path_factory):
     folder = tmp_path_factory.mktemp("jobs")
-    files = write_jobs(folder, 4)
+    write_jobs(folder, 4)
     write_job(folder / "sphere.yaml", radii=(1.0, 1.0, 1.0), quality="simplified_max_transfer", starts=3)
     return sorted(folder.glob("*.yaml"))
 

@@ -65,7 +65,6 @@ def test_locators_alone_cannot_hold_a_lifting_force():
 def test_friction_at_a_clamp_resists_a_sideways_force():
     # the top clamp with friction holds a force along +y (off the back locators) that no
     # frictionless contact of this fixture resists
-    points, normals = [], []
     frictionless = block_321(BOTTOM, SIDE, END, CLAMPS[:1], torque_scale=L)
     models = ("fpc",) * 6 + ("pcwf",)
     contacts = ContactSet(frictionless.points, frictionless.normals, models, [0.0] * 6 + [0.5], 0.0, L)

@@ -304,7 +304,6 @@ def test_a_relative_mesh_path_without_job_dir_says_how_to_fix_it(tmp_path):
     from graspplan.result import to_json
     from graspplan.spec import job_to_dict, load_job
 
-    from pictures_support import ROOT
 
     meshes = [c for c in object_configs() if "mesh:" in c.read_text()]
     if not meshes:

@@ -24,7 +24,7 @@ import abc
 import numpy as np
 
 from ..errors import SurfaceError
-from .base import Surface, SurfaceSample, tangent_projection
+from .base import Surface, SurfaceSample
 
 
 def _signed_power(x, e):
