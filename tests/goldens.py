@@ -6,6 +6,7 @@ import json
 import math
 from pathlib import Path
 
+from graspplan.evaluate import evaluate_job
 from graspplan.optimize import run_job
 from graspplan.result import clean
 from graspplan.spec import load_job
@@ -41,9 +42,48 @@ GEOMETRY = {"point", "normal", "coords", "points", "internal_force", "direction"
 #: per-iteration histories (in ``runs``): length within the band, first and last entries compared
 HISTORY = {"value", "points", "coords"}
 VALUE_RTOL = 1e-6  # quality.value: what the search optimises (second order at an optimum)
-OTHER_RTOL = 1e-5  # every other number (metrics, certificates: first order in the contacts)
+OTHER_RTOL = 1e-5  # every other number of the search (iterates, histories, stats)
+#: the numbers a grasp's contacts determine (``metrics``, ``bounds``, ``certificate``): first order in
+#: where the flow stopped, which may move by GEOMETRY_RTOL, times a metric's sensitivity (up to
+#: about 100 for the small simplified values at a g1 optimum). The metric code itself is held to
+#: OTHER_RTOL at fixed contacts by :func:`metric_differences` (the golden's own contacts).
+AT_CONTACTS = {"metrics", "bounds", "certificate"}
+FIRST_ORDER_RTOL = 1e-3
 GEOMETRY_RTOL = 1e-5
 ABSOLUTE = 1e-9  # values that converge to zero are compared absolutely
+
+
+def metric_differences(config: Path, golden_path: Path) -> list:
+    """Where ``graspplan evaluate`` of the golden's own contacts differs from the golden's metrics,
+    brackets and certificates (to OTHER_RTOL): the metric code at fixed points, apart from where
+    the search stopped."""
+    job = load_job(config)
+    expected = json.loads(golden_path.read_text())
+    actual = json.loads(json.dumps(clean(evaluate_job(job, golden_path, str(config), config.parent))))
+    size = float(expected.get("frame", {}).get("size", 1.0))
+    found = []
+    for g, (a, e) in enumerate(zip(actual["grasps"], expected["grasps"])):
+        for section in sorted(AT_CONTACTS):
+            mine, theirs = a.get(section), e.get(section)
+            if section == "bounds" and isinstance(mine, dict) and isinstance(theirs, dict):
+                # where the inner polytope degenerates (Qhull on Example 4's nearly flat wrench set)
+                # the bracket falls back to [0, upper] (max_normal_force [lower, None]): weaker, not
+                # wrong, and it flips with the 12th digit of the contacts; compare the others
+                mine, theirs = dict(mine), dict(theirs)
+                for name in list(theirs):
+                    if _fell_back(mine.get(name), name) or _fell_back(theirs.get(name), name):
+                        mine.pop(name, None), theirs.pop(name, None)
+            found += _compare(mine, theirs, f".grasps[{g}].{section}", size, OTHER_RTOL)
+    if len(actual["grasps"]) != len(expected["grasps"]):
+        found.append(f".grasps: {len(actual['grasps'])} evaluated, golden {len(expected['grasps'])}")
+    return found
+
+
+def _fell_back(interval, name: str) -> bool:
+    """A bracket whose inner polytope failed: lower end 0 (or, for 1 / epsilon, upper end None)."""
+    if not isinstance(interval, list) or len(interval) != 2:
+        return False
+    return interval[1] is None if name == "max_normal_force" else interval[0] == 0.0
 
 
 def within_band(actual: int, expected: int) -> bool:
@@ -74,6 +114,8 @@ def _compare(actual, expected, path, size, rtol, absolute=ABSOLUTE):
         for name in expected:
             child = f"{path}.{name}"
             tolerance = VALUE_RTOL if child.endswith(".quality.value") else rtol
+            if name in AT_CONTACTS and ".grasps[" in child and rtol == OTHER_RTOL:
+                tolerance = FIRST_ORDER_RTOL
             found += _compare(actual[name], expected[name], child, size, tolerance, absolute)
         return found
     if isinstance(expected, list):

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from goldens import GOLDEN_CONFIGS, differences, golden_document
+from goldens import GOLDEN_CONFIGS, differences, golden_document, metric_differences
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -20,6 +20,24 @@ def test_example_matches_its_golden_file(name):
     # values to a tolerance, iteration counts within a band (see goldens.differences)
     found = differences(actual, expected)
     assert not found, "\n".join(found[:20])
+
+
+@pytest.mark.parametrize("name", sorted(GOLDEN_CONFIGS))
+def test_golden_metrics_are_those_of_its_contacts(name):
+    """The metric code at fixed points: evaluating the golden's contacts gives its metrics,
+    brackets and certificates to 1e-5 (the search test above allows them to move with the end point)."""
+    found = metric_differences(ROOT / GOLDEN_CONFIGS[name], ROOT / "tests" / "golden" / f"{name}.json")
+    assert not found, "\n".join(found[:20])
+
+
+def test_the_metric_comparison_catches_a_change_in_the_fifth_digit(tmp_path):
+    golden = _golden("example5_symmetric")
+    golden["grasps"][0]["metrics"]["fc_margin"] *= 1 + 1e-4
+    golden["grasps"][1]["bounds"]["epsilon_l1"][0] *= 1 - 1e-4
+    changed = tmp_path / "example5_symmetric.json"
+    changed.write_text(json.dumps(golden))
+    found = metric_differences(ROOT / GOLDEN_CONFIGS["example5_symmetric"], changed)
+    assert [line.split(":")[0] for line in found] == [".grasps[0].metrics.fc_margin", ".grasps[1].bounds.epsilon_l1[0]"]
 
 
 def _golden(name):
@@ -46,7 +64,7 @@ def test_the_golden_comparison_tolerates_round_off_and_a_few_iterations():
     "change, where",
     [
         (lambda d: d["grasps"][0]["quality"].update(value=d["grasps"][0]["quality"]["value"] * (1 + 1e-5)), ".quality.value"),
-        (lambda d: d["grasps"][0]["metrics"].update(fc_margin=d["grasps"][0]["metrics"]["fc_margin"] * 1.001), "fc_margin"),
+        (lambda d: d["grasps"][0]["metrics"].update(fc_margin=d["grasps"][0]["metrics"]["fc_margin"] * 1.01), "fc_margin"),
         (lambda d: d["grasps"][0]["contacts"][0]["point"].__setitem__(0, d["grasps"][0]["contacts"][0]["point"][0] + 1e-3), "point[0]"),
         (lambda d: d["grasps"][0]["search"].update(iterations=2 * d["grasps"][0]["search"]["iterations"]), "search.iterations"),
         (lambda d: d["grasps"][0]["search"].update(reason="max_iterations"), "search.reason"),

@@ -110,3 +110,16 @@ def test_soft_finger_l2_epsilon_does_not_depend_on_the_grasps_orientation():
     D = np.random.default_rng(0).normal(size=(4000, 6))
     lower = quality.get("epsilon_l2").evaluate(contacts, gradient=False, bounds=True).details["bounds"][0]
     assert support.values(D / np.linalg.norm(D, axis=1)[:, None]).min() >= lower
+
+
+@pytest.mark.parametrize("mt", [0.05, 0.1, 0.3])
+def test_antipodal_soft_fingers_l2_epsilon_has_its_closed_form(mt):
+    """Two antipodal soft fingers at distance R, torque scale L: the worst wrench is a pure torque
+    about their axis, resisted by torsion alone; each finger's torsion cone ``|tau| <= mt s``
+    takes the projection of a pure torsion ``b0`` to norm ``mt |b0| / sqrt(1 + mt^2)``, so
+    ``epsilon_l2 = mt sqrt(2 / (1 + mt^2)) / L`` (paper Example 4's grasp: 0.00140719508946)."""
+    e = np.array([0.0, 0.6, 0.8])
+    L = 100.0
+    contacts = ContactSet(np.array([L * e, -L * e]), np.array([e, -e]), (ContactModel.SFCE,) * 2, np.full(2, MU), np.full(2, mt), L)
+    value = quality.get("epsilon_l2").evaluate(contacts, gradient=False).value
+    assert value == pytest.approx(mt * np.sqrt(2.0 / (1.0 + mt * mt)) / L, rel=1e-9)
