@@ -17,10 +17,13 @@ from typing import Annotated, Literal, Optional
 from pydantic import ConfigDict, Field, model_validator
 from pydantic.dataclasses import dataclass
 
+from .limits import MAX_LENGTH, MIN_LENGTH
+
 _CONFIG = ConfigDict(extra="forbid")
 
-_PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
-_Float = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+# lengths and coordinates lie within graspplan.limits (docs/jobs.md, "Limits")
+_PositiveFloat = Annotated[float, Field(strict=True, ge=MIN_LENGTH, le=MAX_LENGTH, allow_inf_nan=False)]
+_Float = Annotated[float, Field(strict=True, ge=-MAX_LENGTH, le=MAX_LENGTH, allow_inf_nan=False)]
 _Fraction = Annotated[float, Field(strict=True, gt=0, lt=1, allow_inf_nan=False)]
 _NonNegativeInt = Annotated[int, Field(strict=True, ge=0)]
 _Vector3 = tuple[_Float, _Float, _Float]

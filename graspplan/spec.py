@@ -1,4 +1,5 @@
-"""Job specs: YAML read with ``yaml.safe_load`` into frozen dataclasses, validated strictly.
+"""Job specs: YAML read with the one safe loader (:mod:`graspplan.job_yaml`) into frozen dataclasses,
+validated strictly.
 
 Every section is a frozen pydantic dataclass with ``extra="forbid"`` and strict types, so an
 unknown key, a wrong type or an out-of-range value is a :class:`~graspplan.errors.SpecError`
@@ -16,8 +17,10 @@ import yaml
 from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 from pydantic.dataclasses import dataclass
 
+from . import job_yaml, limits
 from .errors import SpecError
 from .fixture.spec import FixtureSpec
+from .limits import MAX_DEPTH, MAX_JOB_BYTES, read_limited
 from .mesh_spec import CsgSpec, MeshSpec
 from .servo.spec import ServoSpec
 
@@ -30,7 +33,15 @@ Float = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
 Bool = Annotated[bool, Field(strict=True)]
 Vector3 = tuple[Float, Float, Float]
-PositiveVector3 = tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+#: a length of the object (docs/jobs.md, "Limits")
+Length = Annotated[float, Field(strict=True, ge=limits.MIN_LENGTH, le=limits.MAX_LENGTH, allow_inf_nan=False)]
+PositiveVector3 = tuple[Length, Length, Length]
+Friction = Annotated[float, Field(strict=True, ge=limits.MIN_FRICTION, le=limits.MAX_FRICTION, allow_inf_nan=False)]
+
+
+def _check_aspect(radii) -> None:
+    if max(radii) > limits.MAX_ASPECT * min(radii):
+        raise ValueError(f"the largest radius is more than {limits.MAX_ASPECT:g} times the smallest (got {list(radii)})")
 
 
 def _torque_scale(value: Any):
@@ -40,6 +51,8 @@ def _torque_scale(value: Any):
         raise ValueError("must be a positive length or 'auto'")
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"must be a positive length or 'auto' (got {value})")
+    if not limits.MIN_LENGTH <= value <= limits.MAX_LENGTH:
+        raise ValueError(f"must lie in [{limits.MIN_LENGTH:g}, {limits.MAX_LENGTH:g}] (got {value})")
     return float(value)
 
 
@@ -49,12 +62,17 @@ TorqueScale = Annotated[Union[float, str], BeforeValidator(_torque_scale)]
 # -- object ------------------------------------------------------------------------------------
 @dataclass(frozen=True, config=_CONFIG)
 class SphereSpec:
-    radius: PositiveFloat
+    radius: Length
 
 
 @dataclass(frozen=True, config=_CONFIG)
 class EllipsoidSpec:
     radii: PositiveVector3
+
+    @model_validator(mode="after")
+    def _aspect(self):
+        _check_aspect(self.radii)
+        return self
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -64,6 +82,11 @@ class SuperquadricSpec:
         Annotated[float, Field(strict=True, ge=0.05, le=1.0)],
         Annotated[float, Field(strict=True, ge=0.05, le=1.0)],
     ]
+
+    @model_validator(mode="after")
+    def _aspect(self):
+        _check_aspect(self.radii)
+        return self
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -93,10 +116,10 @@ class ObjectSpec:
 # -- contacts ----------------------------------------------------------------------------------
 @dataclass(frozen=True, config=_CONFIG)
 class ContactsSpec:
-    count: PositiveInt
+    count: Annotated[int, Field(strict=True, ge=1, le=limits.MAX_CONTACTS)]
     model: Literal["fpc", "pcwf", "sfce"]
-    mu: Optional[PositiveFloat] = None
-    torsion_mu: Optional[PositiveFloat] = None
+    mu: Optional[Friction] = None
+    torsion_mu: Optional[Friction] = None
 
     @model_validator(mode="after")
     def _friction(self):
@@ -114,16 +137,16 @@ class ContactsSpec:
 # -- search and output -------------------------------------------------------------------------
 @dataclass(frozen=True, config=_CONFIG)
 class SearchSpec:
-    starts: PositiveInt = 16
-    seed: NonNegativeInt = 0
-    initial: Optional[tuple[tuple[Float, ...], ...]] = None
-    max_iterations: PositiveInt = 500
-    tolerance: PositiveFloat = 1e-9
+    starts: Annotated[int, Field(strict=True, ge=1, le=limits.MAX_STARTS)] = 16
+    seed: Annotated[int, Field(strict=True, ge=0, le=limits.MAX_SEED)] = 0
+    initial: Optional[tuple[Annotated[tuple[Float, ...], Field(max_length=3)], ...]] = None
+    max_iterations: Annotated[int, Field(strict=True, ge=1, le=limits.MAX_ITERATIONS)] = 500
+    tolerance: Annotated[float, Field(strict=True, ge=limits.MIN_TOLERANCE, le=limits.MAX_TOLERANCE, allow_inf_nan=False)] = 1e-9
 
 
 @dataclass(frozen=True, config=_CONFIG)
 class OutputSpec:
-    keep: PositiveInt = 5
+    keep: Annotated[int, Field(strict=True, ge=1, le=limits.MAX_KEEP)] = 5
     history: Bool = False
     bounds: Literal["epsilon_l1", "all"] = "epsilon_l1"
 
@@ -194,7 +217,8 @@ def spec_error(file, error: ValidationError) -> SpecError:
         message = message[len("Value error, ") :]
     given = first.get("input")
     if kind not in ("value_error",) and not isinstance(given, (dict, list, tuple)):
-        message += f" (got {given!r})"
+        shown = repr(given) if not isinstance(given, int) or abs(given) < 10**30 else f"an integer of {len(str(abs(given)))} digits"
+        message += f" (got {shown[:80]}{'...' if len(shown) > 80 else ''})"
     return SpecError(file, path, message)
 
 
@@ -202,6 +226,7 @@ def parse_job(data: Any, file: str = "<job>") -> Job:
     """Validate a job given as plain data (the result of ``yaml.safe_load``)."""
     if not isinstance(data, dict):
         raise SpecError(file, "", "a job must be a mapping of keys to values")
+    limits.check_plain_sizes(data, file)
     try:
         job = _JOB.validate_python(data)
     except ValidationError as error:
@@ -211,27 +236,33 @@ def parse_job(data: Any, file: str = "<job>") -> Job:
     return job
 
 
-def read_text(path) -> str:
-    """A file's text; a missing or unreadable file is a SpecError naming it."""
+def read_text(path, limit: int = MAX_JOB_BYTES, what: str = "job file") -> str:
+    """A file's UTF-8 text; a missing, unreadable, non-regular, oversized or non-UTF-8 file is a
+    SpecError naming it (nothing is opened before its ``stat`` says it is a regular file)."""
     path = Path(path)
+    data = read_limited(path, limit, str(path), "", what)
     try:
-        return path.read_text()
-    except FileNotFoundError:
-        raise SpecError(path, "", "file not found") from None
-    except OSError as error:
-        raise SpecError(path, "", f"cannot read: {error.strerror}") from None
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise SpecError(path, "", f"not UTF-8 text (byte 0x{data[error.start]:02x} at offset {error.start})") from None
 
 
 def load_yaml(path) -> Any:
-    """Read a YAML file with ``safe_load``; a missing or unreadable file is a SpecError."""
+    """Read a job file with :class:`graspplan.job_yaml.JobLoader`; any problem is a one-line SpecError."""
     path = Path(path)
     text = read_text(path)
     try:
-        return yaml.safe_load(text)
+        return job_yaml.load(text)
+    except job_yaml.DuplicateKeyError as error:
+        line = error.problem_mark.line + 1
+        raise SpecError(path, error.key, f"duplicate key at line {line} ({error.problem.split('(', 1)[1]}") from None
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise SpecError(path, "", f"not valid YAML{where}") from None
+        problem = getattr(error, "problem", None)
+        raise SpecError(path, "", f"not valid YAML{where}" + (f": {problem}" if problem else "")) from None
+    except RecursionError:
+        raise SpecError(path, "", f"not valid YAML: nested deeper than {MAX_DEPTH} levels") from None
 
 
 def load_job(path) -> Job:

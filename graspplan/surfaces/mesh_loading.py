@@ -9,14 +9,15 @@ names the file and what is wrong; :func:`graspplan.problem.build_surface` turns 
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import SurfaceError
+from ..errors import SpecError, SurfaceError
+from ..limits import MAX_FACES, MAX_LENGTH, MAX_MESH_BYTES, regular_file_size  # MAX_FACES: also refinement
 
 SUFFIXES = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf")
-MAX_FACES = 2_000_000  # refinement beyond this is refused (memory, and no flow needs it)
 
 
 class MeshError(SurfaceError):
@@ -45,18 +46,27 @@ def read_mesh(path, key: str = "mesh.path"):
     import trimesh
 
     path = Path(path)
-    if not path.exists():
-        raise MeshError(key, f"{path}: file not found")
+    try:
+        regular_file_size(path, MAX_MESH_BYTES, str(path), key, "mesh file")
+    except SpecError as error:
+        raise MeshError(key, f"{path}: {error.message}") from None
     if path.suffix.lower() not in SUFFIXES:
         raise MeshError(key, f"{path}: unsupported mesh format {path.suffix!r} (one of: {', '.join(SUFFIXES)})")
     try:
-        loaded = trimesh.load(str(path), force="mesh", process=False)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            loaded = trimesh.load(str(path), force="mesh", process=False)
+            vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float)
+            faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64)
     except Exception as error:  # trimesh raises many kinds on malformed files
-        raise MeshError(key, f"{path}: cannot read as a triangle mesh ({type(error).__name__}: {error})") from None
-    vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float)
-    faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64)
-    if len(faces) == 0 or faces.ndim != 2 or faces.shape[1] != 3:
+        detail = str(error).strip().splitlines()[0][:200] if str(error).strip() else ""
+        raise MeshError(key, f"{path}: cannot read as a triangle mesh ({type(error).__name__}{': ' + detail if detail else ''})") from None
+    if len(faces) == 0 or faces.ndim != 2 or faces.shape[1] != 3 or vertices.ndim != 2 or vertices.shape[1:] != (3,):
         raise MeshError(key, f"{path}: cannot read as a triangle mesh (no triangles found)")
+    if len(faces) > MAX_FACES:
+        raise MeshError(key, f"{path}: {len(faces)} triangles, more than the limit of {MAX_FACES}")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise MeshError(key, f"{path}: cannot read as a triangle mesh (triangles refer to missing vertices)")
     return trimesh.Trimesh(vertices, faces, process=False)
 
 
@@ -84,6 +94,11 @@ def clean_mesh(mesh, name: str, key: str = "mesh.path"):
     bad = ~np.all(np.isfinite(vertices), axis=1)
     if np.any(bad):
         raise MeshError(key, f"{name}: {int(bad.sum())} vertices are not finite (NaN or infinity), e.g. vertex {int(np.argmax(bad))}")
+    absurd = np.any(np.abs(vertices) > MAX_LENGTH, axis=1)
+    if np.any(absurd):
+        raise MeshError(
+            key, f"{name}: {int(absurd.sum())} vertices have a coordinate beyond {MAX_LENGTH:g} (after scale), e.g. vertex {int(np.argmax(absurd))}"
+        )
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     mesh.merge_vertices(merge_tex=True, merge_norm=True)
     faces = np.asarray(mesh.faces)
