@@ -28,7 +28,7 @@ def batch(
     Exit codes: 0 every job done (or skipped), 1 some failed (listed on stderr), 2 no job file matched
     or the output folder is not usable, 130 interrupted (finished results are kept).
     """
-    with guarded():
+    with guarded(output):
         files = find_job_files(jobs)
         engine = Engine(workers or default_workers(), scheduler, dask_local)
         display = _Display()

@@ -9,9 +9,10 @@ import typer
 
 from graspplan.evaluate import evaluate_job, parse_metric_list
 from graspplan.result import to_json
+from graspplan.limits import check_contacts_file
 from graspplan.spec import load_job
 
-from .common import emit, guarded
+from .common import check_folders, check_outputs, emit, guarded
 
 
 def evaluate(
@@ -22,9 +23,12 @@ def evaluate(
     plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for a PNG of the contacts on the object (3 views)."),
 ) -> None:
     """Compute the metrics and the force-closure certificate of given contacts (no optimisation)."""
-    with guarded():
+    with guarded(job):
+        check_outputs((output, "-o"))
+        check_folders((plot, "--plot"))
         names = parse_metric_list(metrics)
         spec = load_job(job)
+        check_contacts_file(contacts)
         document = evaluate_job(spec, contacts, str(job), job.parent, names)
         emit(to_json(document), output)
         if plot is not None:

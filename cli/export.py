@@ -13,7 +13,7 @@ import typer
 from graspplan.export import export_object
 from graspplan.spec import load_job
 
-from .common import guarded
+from .common import check_outputs, guarded
 
 
 def export(
@@ -22,6 +22,7 @@ def export(
     resolution: int = typer.Option(5, min=0, max=7, help="Tessellation level of parametric surfaces (20 * 4**N triangles)."),
 ) -> None:
     """Export the job's object (mesh, CSG workpiece or parametric surface) as a triangle mesh file."""
-    with guarded():
+    with guarded(job):
+        check_outputs((output, "-o"))
         written = export_object(load_job(job), output, str(job), job.parent, resolution)
     typer.echo(f"wrote {written}", err=True)

@@ -11,7 +11,7 @@ from graspplan.optimize import run_job
 from graspplan.result import to_json
 from graspplan.spec import load_job
 
-from .common import emit, guarded, stderr_progress
+from .common import check_folders, check_outputs, emit, guarded, stderr_progress
 
 
 def optimize(
@@ -23,7 +23,9 @@ def optimize(
     ),
 ) -> None:
     """Run the job's quality function with multi-start gradient flows and write ranked grasps."""
-    with guarded():
+    with guarded(job):
+        check_outputs((output, "-o"))
+        check_folders((plot, "--plot"))
         spec = load_job(job)
         update, close = stderr_progress(spec.search.starts, f"{spec.name}: starts")
         try:

@@ -9,14 +9,15 @@ from typing import Optional
 import typer
 
 from graspplan.errors import SpecError
+from graspplan.limits import MAX_CONTACTS_BYTES
 from graspplan.spec import read_text
 
-from .common import fail, guarded
+from .common import check_outputs, fail, guarded
 
 
 def load_result(path: Path) -> dict:
     """Read a result file's JSON; a missing, unreadable or non-JSON file is a SpecError."""
-    text = read_text(path)
+    text = read_text(path, MAX_CONTACTS_BYTES, "result file")
     try:
         return json.loads(text)
     except json.JSONDecodeError as error:
@@ -44,7 +45,8 @@ def render(
         fail("render needs -o FILE.glb and/or --png FILE.png")
     if output is not None and output.suffix.lower() != ".glb":
         fail(f"{output}: the scene file must end in .glb")
-    with guarded():
+    with guarded(result):
+        check_outputs((output, "-o"), (png, "--png"))
         from graspplan.plots.canvas import write_bytes
         from graspplan.plots.scene import best_view, result_scene, scene_glb, snapshot_png
 

@@ -10,7 +10,7 @@ import typer
 from graspplan.servo import plot_servo, run_servo
 from graspplan.spec import load_job
 
-from .common import emit, guarded, stderr_progress
+from .common import check_folders, check_outputs, emit, guarded, stderr_progress
 
 _STEPS = 1000  # progress bar resolution
 
@@ -24,7 +24,9 @@ def servo(
 ) -> None:
     """Contact-point servoing (paper Sec. VII): move the object along the desired motion while the
     fingertips roll the contacts down the gradient of the simplified g3."""
-    with guarded():
+    with guarded(job):
+        check_outputs((output, "-o"))
+        check_folders((plot, "--plot"))
         spec = load_job(job)
         update, close = stderr_progress(_STEPS, f"{spec.name}: servo")
         try:

@@ -46,11 +46,8 @@ _STR = "tag:yaml.org,2002:str"
 _KEPT_TAGS = ("null", "bool", "int", "float", "str", "seq", "map")
 
 
-class JobLoader(_BaseLoader):
-    """A safe loader with YAML 1.2 core-schema scalars, no aliases, no duplicate keys (module docstring)."""
-
-    yaml_implicit_resolvers: dict = {}
-    yaml_constructors: dict = {}
+class _JobRules:
+    """The rules of the module docstring, mixed into a PyYAML safe loader."""
 
     def construct_document(self, node):
         _check_depth(node)
@@ -101,6 +98,17 @@ class JobLoader(_BaseLoader):
             raise ConstructorError(None, None, f"not a number: {value[:40]!r}", node.start_mark) from None
 
 
+class JobLoader(_JobRules, _BaseLoader):
+    """A safe loader with YAML 1.2 core-schema scalars, no aliases, no duplicate keys (module docstring)."""
+
+    yaml_implicit_resolvers: dict = {}
+    yaml_constructors: dict = {}
+
+
+class PureJobLoader(_JobRules, yaml.SafeLoader):
+    """:class:`JobLoader` on the pure-Python parser (the fallback; the tests check both agree)."""
+
+
 class DuplicateKeyError(ConstructorError):
     """A key given twice in one mapping."""
 
@@ -121,13 +129,23 @@ for _name in _KEPT_TAGS:
     _method = {"int": JobLoader.construct_yaml_int, "float": JobLoader.construct_yaml_float, "map": JobLoader.construct_yaml_map}
     JobLoader.add_constructor(_tag, _method.get(_name, SafeConstructor.yaml_constructors[_tag]))
 JobLoader.add_constructor(None, SafeConstructor.construct_undefined)
+PureJobLoader.yaml_implicit_resolvers = JobLoader.yaml_implicit_resolvers
+PureJobLoader.yaml_constructors = JobLoader.yaml_constructors
 
 
 def _check_depth(root) -> None:
-    """Refuse nesting deeper than MAX_DEPTH (iteratively: the check itself cannot overflow)."""
+    """Refuse nesting deeper than MAX_DEPTH and aliases, before anything is constructed.
+
+    Iterative (the check itself cannot overflow), and each node is visited once: a node met twice
+    is an alias, refused at once, so a "billion laughs" graph is never walked out.
+    """
     stack = [(root, 1)]
+    seen: set[int] = set()
     while stack:
         node, depth = stack.pop()
+        if id(node) in seen:
+            raise ConstructorError(None, None, "aliases (*name) are not allowed in job files; write the value out", node.start_mark)
+        seen.add(id(node))
         if depth > MAX_DEPTH:
             raise ConstructorError(None, None, f"nested deeper than {MAX_DEPTH} levels", node.start_mark)
         if isinstance(node, SequenceNode):
@@ -140,10 +158,10 @@ def _check_depth(root) -> None:
             raise ConstructorError(None, None, "unexpected YAML node", node.start_mark)
 
 
-def load(text: str):
-    """Plain data from YAML text with :class:`JobLoader`; errors are ``yaml.YAMLError`` (or
-    ``RecursionError`` from the pure-Python composer on absurd nesting)."""
-    loader = JobLoader(text)
+def load(text: str, loader_class=None):
+    """Plain data from YAML text with :class:`JobLoader` (or ``loader_class``); errors are
+    ``yaml.YAMLError`` (or ``RecursionError`` from the pure-Python composer on absurd nesting)."""
+    loader = (loader_class or JobLoader)(text)
     try:
         return loader.get_single_data()
     finally:

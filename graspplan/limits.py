@@ -114,3 +114,27 @@ def check_plain_sizes(data, file: str) -> None:
             stack.extend((f"{where}[{index}]", item) for index, item in enumerate(value))
         elif isinstance(value, str) and len(value) > MAX_STRING:
             raise SpecError(file, where, f"a string of {len(value)} characters is longer than the limit of {MAX_STRING}")
+
+
+def check_contacts_file(path) -> None:
+    """Check a contacts (or result) file against the limits before any work: a regular file of at
+    most :data:`MAX_CONTACTS_BYTES`, at most :data:`MAX_GRASPS` grasps of at most
+    :data:`MAX_CONTACTS` contacts each. What the entries hold is checked where the file is read
+    (:func:`graspplan.evaluate.load_contacts_file`); a file that is not JSON is left to it."""
+    import json
+
+    file = str(path)
+    data = read_limited(path, MAX_CONTACTS_BYTES, file, "", "contacts file")
+    try:
+        document = json.loads(data)
+    except (ValueError, RecursionError):
+        return
+    grasps = document.get("grasps") if isinstance(document, dict) else None
+    if not isinstance(grasps, list):
+        return
+    if len(grasps) > MAX_GRASPS:
+        raise SpecError(file, "grasps", f"{len(grasps)} grasps, more than the limit of {MAX_GRASPS}")
+    for index, grasp in enumerate(grasps):
+        contacts = grasp.get("contacts") if isinstance(grasp, dict) else None
+        if isinstance(contacts, list) and len(contacts) > MAX_CONTACTS:
+            raise SpecError(file, f"grasps[{index}].contacts", f"{len(contacts)} contacts, more than the limit of {MAX_CONTACTS}")

@@ -10,12 +10,14 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
+from .errors import SpecError
 from .spec import job_to_dict
 
 SCHEMA = "graspplan.result/1"
@@ -66,15 +68,26 @@ def _dump(value, level: int) -> str:
     return json.dumps(value, allow_nan=False)
 
 
+#: temporary files of ours are named ``.<name>.<random>.tmp<suffix>`` beside the output
+def _temporary_pattern(path: Path) -> str:
+    return f".{path.name}.*.tmp{path.suffix}"
+
+
 @contextmanager
 def atomic_path(path):
     """Yield a temporary path beside ``path``; on success it replaces ``path`` (with the usual
-    file mode, not mkstemp's 0600), on any error it is removed: the file is whole or absent."""
+    file mode, not mkstemp's 0600), on any error it is removed: the file is whole or absent.
+
+    The writer holds an exclusive ``flock`` on its temporary file until the rename. Temporary files
+    of the same output left by a killed writer (kill -9: no cleanup runs) hold no lock any more and
+    are removed here, before the new one is made; those of a live concurrent writer are kept.
+    """
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
+    remove_stale_temporaries(path)
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=directory)
-    os.close(handle)
     try:
+        _lock(handle, blocking=True)
         yield temporary
         os.chmod(temporary, 0o666 & ~_umask())
         os.replace(temporary, path)
@@ -84,21 +97,147 @@ def atomic_path(path):
         except FileNotFoundError:
             pass
         raise
+    finally:
+        os.close(handle)
+
+
+def remove_stale_temporaries(path, pattern: str | None = None) -> list[Path]:
+    """Remove the temporary files of ``path`` (our naming; or those in the folder ``path`` matching
+    ``pattern``) whose writer is gone (no lock held on them); returns them."""
+    path = Path(path)
+    if pattern is None:
+        directory, pattern = (path.parent if str(path.parent) else Path(".")), _temporary_pattern(path)
+    else:
+        directory = path
+    removed = []
+    try:
+        candidates = list(directory.glob(pattern))
+    except OSError:
+        return removed
+    for candidate in candidates:
+        try:
+            handle = os.open(candidate, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+        except OSError:
+            continue
+        try:
+            if not stat.S_ISREG(os.fstat(handle).st_mode) or not _lock(handle, blocking=False):
+                continue
+            os.unlink(candidate)
+            removed.append(candidate)
+        except OSError:
+            pass
+        finally:
+            os.close(handle)
+    return removed
+
+
+def _lock(handle: int, blocking: bool) -> bool:
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: temporaries are never taken as stale
+        return blocking
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | (0 if blocking else fcntl.LOCK_NB))
+    except OSError:
+        return False
+    return True
 
 
 def write_atomic(path, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all (temporary file in the same folder, then rename)."""
+    """Write ``text`` to ``path`` whole or not at all.
+
+    Where the system has them (Linux: ``O_TMPFILE`` and ``/proc/self/fd``), the text goes to an
+    unnamed file in the output's folder, which gets a name only for the instant between ``linkat``
+    and the rename: a writer killed while writing leaves nothing. Elsewhere, a named temporary file
+    (:func:`atomic_path`, which also removes those a killed writer left).
+    """
+    data = text.encode()
+    if _write_unnamed(Path(path), data):
+        return
     with atomic_path(path) as temporary:
-        with open(temporary, "w") as stream:
-            stream.write(text)
+        with open(temporary, "wb") as stream:
+            stream.write(data)
             stream.flush()
             os.fsync(stream.fileno())
+
+
+def _write_unnamed(path: Path, data: bytes) -> bool:
+    """Write through an ``O_TMPFILE`` file linked in at the end; False when the system has none."""
+    flag = getattr(os, "O_TMPFILE", None)
+    if flag is None or not os.path.isdir("/proc/self/fd"):
+        return False
+    directory = path.parent if str(path.parent) else Path(".")
+    try:
+        handle = os.open(directory, flag | os.O_WRONLY, 0o666)
+    except OSError:  # a file system without O_TMPFILE support; a missing folder fails below too
+        return False
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(handle, view) :]
+        os.fsync(handle)
+        _lock(handle, blocking=True)  # the named instant below must not look stale to another writer
+        remove_stale_temporaries(path)
+        name = directory / f".{path.name}.{os.urandom(6).hex()}.tmp{path.suffix}"
+        folder = os.open(directory, os.O_RDONLY)
+        try:  # a dir_fd makes CPython call linkat(..., AT_SYMLINK_FOLLOW); plain link() would not follow
+            os.link(f"/proc/self/fd/{handle}", name.name, dst_dir_fd=folder, follow_symlinks=True)
+        finally:
+            os.close(folder)
+        try:
+            os.replace(name, path)
+        except BaseException:
+            os.unlink(name)
+            raise
+    finally:
+        os.close(handle)
+    return True
 
 
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def check_output_file(path, key: str = "-o") -> Path:
+    """Check, before any work, that a result can be written to ``path``: not a folder, its folder
+    exists and is writable. Raises a SpecError naming the path and the option."""
+    path = Path(path)
+    if path.is_dir() or str(path).endswith(os.sep):
+        raise SpecError(path, key, "is a folder; give a file name")
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.exists():
+        raise SpecError(path, key, f"the folder {directory} does not exist")
+    if not directory.is_dir():
+        raise SpecError(path, key, f"{directory} is not a folder")
+    if path.exists() and not path.is_file():
+        raise SpecError(path, key, "exists and is not a regular file")
+    try:  # a real probe: os.access says yes to root on read-only mounts and /proc
+        with tempfile.NamedTemporaryFile(dir=directory, prefix=f".{path.name}.", suffix=".tmp" + path.suffix):
+            pass
+    except OSError as error:
+        raise SpecError(path, key, f"the folder {directory} is not writable ({error.strerror or error})") from None
+    return path
+
+
+def check_output_folder(path, key: str) -> Path:
+    """Check, before any work, that ``path`` is a folder that exists and is writable, or can be created."""
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir():
+            raise SpecError(path, key, "exists and is not a folder")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise SpecError(path, key, "the folder is not writable")
+        return path
+    ancestor = path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise SpecError(path, key, f"cannot be created: {ancestor} is not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise SpecError(path, key, f"cannot be created: the folder {ancestor} is not writable")
+    return path
 
 
 def contact_records(sample_points, normals, coords, template, roles=None) -> list[dict]:

@@ -90,7 +90,7 @@ def test_failures_are_isolated_and_listed(tmp_path, monkeypatch):
     }  # fmt: skip
     errors = {row["name"]: row["error"] for row in load_summary(tmp_path / "out")["jobs"]}
     assert errors["badkey"] == f"{jobs / 'badkey.yaml'}: search.startz: unknown key"
-    assert errors["broken"] == f"{jobs / 'broken.yaml'}: not valid YAML at line 2"
+    assert errors["broken"].startswith(f"{jobs / 'broken.yaml'}: not valid YAML at line 2")
     assert errors["crash"] == "RuntimeError: the runner broke"
     assert errors["dies"] == "its worker process died (killed or crashed) while running it"
     assert errors["inapplicable"].startswith(f"{jobs / 'inapplicable.yaml'}: quality: unknown quality function")

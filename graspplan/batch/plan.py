@@ -4,21 +4,28 @@ Content hash (the resume rule): sha256 over, in order, the graspplan version, th
 and for every value of a key named ``path`` anywhere in the job (in document order) the value as
 written and the bytes of the file it names, resolved relative to the job file's folder (a missing
 file hashes as missing). A result whose recorded hash equals the job's current hash is up to date.
+
+A hostile job cannot stall the plan: each job is read with the one job loader (size limit, no
+aliases) and validated before it is hashed, and a referenced file is read only when it is a regular
+file within :data:`graspplan.limits.MAX_MESH_BYTES` (a FIFO, ``/dev/zero`` or a huge file fails that
+job, from its ``stat`` alone; the batch carries on).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from .. import __version__
-from ..errors import GraspplanError
-from ..jobs import job_kind
-from ..spec import load_yaml
+from ..errors import GraspplanError, SpecError
+from ..jobs import job_kind, runner_for
+from ..limits import MAX_JOB_BYTES, MAX_MESH_BYTES, read_limited
+from ..spec import load_yaml, parse_job
 
 #: key of the block a batch adds to every result document it writes
 BATCH_KEY = "batch"
@@ -74,7 +81,13 @@ def referenced_paths(data: Any, prefix: str = ""):
 
 
 def content_hash(file: Path, data: Any) -> str:
-    """The job's content hash (module docstring); ``data`` is its YAML as plain data or None."""
+    """The job's content hash (module docstring); ``data`` is its YAML as plain data or None.
+
+    Raises
+    ------
+    SpecError
+        When a referenced file exists but is not a regular file within the size limit.
+    """
     digest = hashlib.sha256()
 
     def feed(label: str, payload: bytes) -> None:
@@ -86,17 +99,28 @@ def content_hash(file: Path, data: Any) -> str:
     for key, value in referenced_paths(data):
         feed(key, value.encode())
         target = Path(value) if Path(value).is_absolute() else file.parent / value
-        content = _read(target)
+        content = _read_referenced(target, file, key)
         feed("file", content if content is not None else b"")
         feed("missing", b"1" if content is None else b"0")
     return "sha256:" + digest.hexdigest()
 
 
 def _read(path: Path):
+    """The job file's bytes (None when unreadable or beyond the job size limit: it fails anyway)."""
     try:
-        return path.read_bytes()
-    except OSError:
+        return read_limited(path, MAX_JOB_BYTES, str(path))
+    except SpecError:
         return None
+
+
+def _read_referenced(target: Path, file: Path, key: str):
+    """A referenced file's bytes; None when it does not exist (the job fails where it runs)."""
+    try:
+        return read_limited(target, MAX_MESH_BYTES, str(file), key, "referenced file")
+    except SpecError:
+        if not os.path.lexists(target):
+            return None
+        raise
 
 
 def safe_name(name: str) -> str:
@@ -131,16 +155,21 @@ def plan_jobs(files: list[Path], outdir: Path) -> list[JobEntry]:
     """Read every job file (YAML only: the spec is checked where the job runs) into a plan."""
     read = []
     for file in files:
+        data, error = None, ""
         try:
-            data, error = load_yaml(file), ""
+            data = load_yaml(file)
+            runner_for(job_kind(data), str(file))
+            parse_job(data, str(file))  # validated before anything it names is read
+            digest = content_hash(file, data)
         except GraspplanError as problem:
-            data, error = None, str(problem).splitlines()[0]
-        read.append((file, data, error))
-    names = [_job_name(file, data) for file, data, _ in read]
+            error = str(problem).splitlines()[0]
+            digest = content_hash(file, None)
+        read.append((file, data, error, digest))
+    names = [_job_name(file, data) for file, data, _, _ in read]
     outputs = unique_names(files, names)
     return [
-        JobEntry(file, name, outdir / f"{output}.json", job_kind(data), content_hash(file, data), data, error)
-        for (file, data, error), name, output in zip(read, names, outputs)
+        JobEntry(file, name, outdir / f"{output}.json", job_kind(data), digest, data, error)
+        for (file, data, error, digest), name, output in zip(read, names, outputs)
     ]
 
 

@@ -14,7 +14,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..result import write_atomic
+from ..result import remove_stale_temporaries, write_atomic
 from .engines import Engine, run_tasks
 from .errors import BatchError
 from .plan import BATCH_KEY, JobEntry, current_result, plan_jobs
@@ -166,8 +166,8 @@ def _claimed(outdir: Path):
     try:
         _lock(handle, outdir)
         _probe(outdir)
-        for stale in outdir.glob(".*.tmp"):
-            _remove(stale)
+        for pattern in (".*.tmp", ".*.tmp.*"):  # probes, and results a killed batch was writing
+            remove_stale_temporaries(outdir, pattern)
         yield
     finally:
         os.close(handle)
