@@ -13,8 +13,10 @@ YAML 1.1 (docs/jobs.md, "How job files are read"):
   (``<<``) are refused;
 - a key given twice in one mapping is refused (naming the key and both lines);
 - keys must be strings;
-- aliases (``*name``) are refused: a job never needs them, and they are how a few hundred bytes
-  expand to gigabytes ("billion laughs");
+- aliases (``*name``, which ``yaml.safe_dump`` writes for a list that appears twice) are read, but a
+  document whose aliases expand it beyond :data:`graspplan.limits.MAX_NODES` values is refused (a
+  few hundred bytes of nested aliases, "billion laughs", would expand to gigabytes), and so is a
+  recursive alias;
 - nesting deeper than :data:`graspplan.limits.MAX_DEPTH` is refused.
 """
 
@@ -26,7 +28,7 @@ import yaml
 from yaml.constructor import ConstructorError, SafeConstructor
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
-from .limits import MAX_DEPTH
+from .limits import MAX_DEPTH, MAX_NODES
 
 try:  # libyaml's parser; the constructor and resolver stay the Python ones below
     from yaml import CSafeLoader as _BaseLoader
@@ -50,13 +52,8 @@ class _JobRules:
     """The rules of the module docstring, mixed into a PyYAML safe loader."""
 
     def construct_document(self, node):
-        _check_depth(node)
+        _check_shape(node)
         return super().construct_document(node)
-
-    def construct_object(self, node, deep=False):
-        if node in self.constructed_objects or node in self.recursive_objects:
-            raise ConstructorError(None, None, "aliases (*name) are not allowed in job files; write the value out", node.start_mark)
-        return super().construct_object(node, deep=deep)
 
     def construct_mapping(self, node, deep=False):
         if not isinstance(node, MappingNode):
@@ -99,7 +96,7 @@ class _JobRules:
 
 
 class JobLoader(_JobRules, _BaseLoader):
-    """A safe loader with YAML 1.2 core-schema scalars, no aliases, no duplicate keys (module docstring)."""
+    """A safe loader with YAML 1.2 core-schema scalars, bounded aliases, no duplicate keys (module docstring)."""
 
     yaml_implicit_resolvers: dict = {}
     yaml_constructors: dict = {}
@@ -133,29 +130,46 @@ PureJobLoader.yaml_implicit_resolvers = JobLoader.yaml_implicit_resolvers
 PureJobLoader.yaml_constructors = JobLoader.yaml_constructors
 
 
-def _check_depth(root) -> None:
-    """Refuse nesting deeper than MAX_DEPTH and aliases, before anything is constructed.
+def _children(node) -> list:
+    if isinstance(node, SequenceNode):
+        return list(node.value)
+    if isinstance(node, MappingNode):
+        return [part for pair in node.value for part in pair]
+    return []
 
-    Iterative (the check itself cannot overflow), and each node is visited once: a node met twice
-    is an alias, refused at once, so a "billion laughs" graph is never walked out.
+
+def _check_shape(root) -> None:
+    """Refuse nesting deeper than MAX_DEPTH, recursive aliases, and documents that aliases expand
+    beyond MAX_NODES nodes, before anything is constructed.
+
+    One iterative post-order walk over the composed node graph, each node visited once (a node that
+    aliases share is measured once and its expanded size memoised), so neither a "billion laughs"
+    graph nor deep nesting can make the check itself slow or overflow.
     """
-    stack = [(root, 1)]
-    seen: set[int] = set()
+    done: dict[int, tuple[int, int]] = {}  # id(node) -> (expanded size, height)
+    active: set[int] = set()  # the nodes on the current path (an alias back into it is a cycle)
+    stack = [(root, False)]
     while stack:
-        node, depth = stack.pop()
-        if id(node) in seen:
-            raise ConstructorError(None, None, "aliases (*name) are not allowed in job files; write the value out", node.start_mark)
-        seen.add(id(node))
-        if depth > MAX_DEPTH:
-            raise ConstructorError(None, None, f"nested deeper than {MAX_DEPTH} levels", node.start_mark)
-        if isinstance(node, SequenceNode):
-            stack.extend((child, depth + 1) for child in node.value)
-        elif isinstance(node, MappingNode):
-            for key, value in node.value:
-                stack.append((key, depth + 1))
-                stack.append((value, depth + 1))
-        elif not isinstance(node, ScalarNode):  # pragma: no cover
-            raise ConstructorError(None, None, "unexpected YAML node", node.start_mark)
+        node, finished = stack.pop()
+        key = id(node)
+        if finished:
+            measured = [done[id(child)] for child in _children(node)]
+            size = 1 + sum(m[0] for m in measured)
+            height = 1 + max((m[1] for m in measured), default=0)
+            active.discard(key)
+            if height > MAX_DEPTH:
+                raise ConstructorError(None, None, f"nested deeper than {MAX_DEPTH} levels", node.start_mark)
+            if size > MAX_NODES:
+                raise ConstructorError(None, None, f"aliases expand this document beyond {MAX_NODES} values", node.start_mark)
+            done[key] = (size, height)
+            continue
+        if key in done:
+            continue
+        if key in active:
+            raise ConstructorError(None, None, "a recursive alias (a value that contains itself)", node.start_mark)
+        active.add(key)
+        stack.append((node, True))
+        stack.extend((child, False) for child in _children(node) if id(child) not in done)
 
 
 def load(text: str, loader_class=None):

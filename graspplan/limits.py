@@ -50,6 +50,8 @@ MIN_TOLERANCE = 1e-15
 MAX_TOLERANCE = 1.0
 #: YAML nesting depth of a job file (the deepest shipped config nests 6 levels)
 MAX_DEPTH = 64
+#: values (scalars, lists, mappings) of a job file once its aliases are expanded
+MAX_NODES = 200_000
 
 
 def regular_file_size(path, limit: int, file: str, key: str, what: str = "file") -> int:

@@ -5,8 +5,8 @@ and for every value of a key named ``path`` anywhere in the job (in document ord
 written and the bytes of the file it names, resolved relative to the job file's folder (a missing
 file hashes as missing). A result whose recorded hash equals the job's current hash is up to date.
 
-A hostile job cannot stall the plan: each job is read with the one job loader (size limit, no
-aliases) and validated before it is hashed, and a referenced file is read only when it is a regular
+A hostile job cannot stall the plan: each job is read with the one job loader (size limit, bounded
+alias expansion) and validated before it is hashed, and a referenced file is read only when it is a regular
 file within :data:`graspplan.limits.MAX_MESH_BYTES` (a FIFO, ``/dev/zero`` or a huge file fails that
 job, from its ``stat`` alone; the batch carries on).
 """
