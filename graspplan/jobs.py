@@ -105,7 +105,7 @@ def preload() -> None:
 
 
 def job_kind(data: Any) -> str:
-    """The kind of a job given as plain data (what ``yaml.safe_load`` returned).
+    """The kind of a job given as plain data (what the job loader returned).
 
     A mapping with none of the marking sections is an optimisation; anything else is left to the
     spec parser to reject.

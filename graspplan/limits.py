@@ -23,6 +23,8 @@ MAX_GRASPS = 10_000
 MAX_MESH_BYTES = 256 * 1024 * 1024
 #: triangles of a mesh, as read and after refinement
 MAX_FACES = 2_000_000
+#: nodes (primitives and operations) of a CSG tree
+MAX_CSG_NODES = 256
 #: ``search.starts``
 MAX_STARTS = 10_000
 #: ``contacts.count``, contacts of one grasp in a contacts file, and each fixture group's ``count``
@@ -129,7 +131,9 @@ def check_contacts_file(path) -> None:
     data = read_limited(path, MAX_CONTACTS_BYTES, file, "", "contacts file")
     try:
         document = json.loads(data)
-    except (ValueError, RecursionError):
+    except RecursionError:
+        raise SpecError(file, "", "not valid JSON: nested too deeply") from None
+    except ValueError:
         return
     grasps = document.get("grasps") if isinstance(document, dict) else None
     if not isinstance(grasps, list):

@@ -17,7 +17,7 @@ from typing import Annotated, Literal, Optional
 from pydantic import ConfigDict, Field, model_validator
 from pydantic.dataclasses import dataclass
 
-from .limits import MAX_LENGTH, MIN_LENGTH
+from .limits import MAX_CSG_NODES, MAX_LENGTH, MIN_LENGTH
 
 _CONFIG = ConfigDict(extra="forbid")
 
@@ -143,3 +143,14 @@ class CsgSpec:
     round: Optional[_PositiveFloat] = None
     max_edge: Optional[_PositiveFloat] = None
     segments: Annotated[int, Field(strict=True, ge=8, le=1024)] = 64
+
+    @model_validator(mode="after")
+    def _size(self):
+        count, stack = 0, [self.shape]
+        while stack:
+            node = stack.pop()
+            count += 1
+            stack.extend(getattr(node, node.kind) if node.kind in _OPERATIONS else ())
+        if count > MAX_CSG_NODES:
+            raise ValueError(f"the shape has {count} nodes, more than the limit of {MAX_CSG_NODES}")
+        return self

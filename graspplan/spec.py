@@ -223,7 +223,7 @@ def spec_error(file, error: ValidationError) -> SpecError:
 
 
 def parse_job(data: Any, file: str = "<job>") -> Job:
-    """Validate a job given as plain data (the result of ``yaml.safe_load``)."""
+    """Validate a job given as plain data (what :func:`graspplan.job_yaml.load` returns)."""
     if not isinstance(data, dict):
         raise SpecError(file, "", "a job must be a mapping of keys to values")
     limits.check_plain_sizes(data, file)

@@ -195,6 +195,10 @@ LIMITED = {
         "fixture.groups[0].count:", limits.MAX_CONTACTS,
     ),
     "radius": (lambda j: j.update(object={"sphere": {"radius": 1e12}}), "object.sphere.radius:", "1000000000"),
+    "csg-nodes": (
+        lambda j: j.update(object={"csg": {"shape": {"union": [{"sphere": {"radius": 1.0}}] * 300}}}),
+        "object.csg:", limits.MAX_CSG_NODES,
+    ),
     "mesh-scale": (lambda j: j.update(object={"mesh": {"path": "x.stl", "scale": 1e-12}}), "object.mesh.scale:", "0.000000001"),
 }
 
@@ -245,6 +249,9 @@ def test_contacts_file_limits(tmp_path, monkeypatch):
     wide = tmp_path / "wide.json"
     wide.write_text(json.dumps({"grasps": [{"contacts": [{"coords": [0, 0]}] * 65}]}))
     _one_line(runner.invoke(app, ["evaluate", str(job), "--contacts", str(wide)]), f"{wide}: grasps[0].contacts:", 64)
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    _one_line(runner.invoke(app, ["evaluate", str(job), "--contacts", str(deep)]), str(deep), "nested too deeply")
     monkeypatch.setattr(limits, "MAX_CONTACTS_BYTES", 10)
     _one_line(runner.invoke(app, ["evaluate", str(job), "--contacts", str(wide)]), str(wide), "exceeds the limit of 10 bytes")
     _one_line(runner.invoke(app, ["evaluate", str(job), "--contacts", "/dev/zero"]), "/dev/zero", "not a regular file")

@@ -16,6 +16,7 @@ from pydantic import ConfigDict, Field, model_validator
 from pydantic.dataclasses import dataclass
 
 from ..errors import SpecError
+from ..limits import MAX_SERVO_STEPS
 
 _CONFIG = ConfigDict(extra="forbid")
 
@@ -27,8 +28,8 @@ Pair = tuple[Float, Float]
 Vector3 = tuple[Float, Float, Float]
 Twist = tuple[Float, Float, Float, Float, Float, Float]
 
-# At most this many integration steps (duration / time_step) in one run.
-MAX_STEPS = 10_000_000
+# At most this many integration steps (duration / time_step) in one run (docs/jobs.md, "Limits").
+MAX_STEPS = MAX_SERVO_STEPS
 
 
 @dataclass(frozen=True, config=_CONFIG)
