@@ -214,10 +214,14 @@ def check_output_file(path, key: str = "-o") -> Path:
     if path.exists() and not path.is_file():
         raise SpecError(path, key, "exists and is not a regular file")
     try:  # a real probe: os.access says yes to root on read-only mounts and /proc
-        with tempfile.NamedTemporaryFile(dir=directory, prefix=f".{path.name}.", suffix=".tmp" + path.suffix):
-            pass
+        handle, probe = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".tmp" + path.suffix)
     except OSError as error:
         raise SpecError(path, key, f"the folder {directory} is not writable ({error.strerror or error})") from None
+    os.close(handle)
+    try:
+        os.unlink(probe)
+    except FileNotFoundError:  # removed as stale by a concurrent writer of the same output: fine
+        pass
     return path
 
 
