@@ -23,10 +23,11 @@ YAML 1.1 (docs/jobs.md, "How job files are read"):
 from __future__ import annotations
 
 import re
+from typing import ClassVar
 
 import yaml
 from yaml.constructor import ConstructorError, SafeConstructor
-from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+from yaml.nodes import MappingNode, SequenceNode
 
 from .limits import MAX_DEPTH, MAX_NODES
 
@@ -98,8 +99,8 @@ class _JobRules:
 class JobLoader(_JobRules, _BaseLoader):
     """A safe loader with YAML 1.2 core-schema scalars, bounded aliases, no duplicate keys (module docstring)."""
 
-    yaml_implicit_resolvers: dict = {}
-    yaml_constructors: dict = {}
+    yaml_implicit_resolvers: ClassVar[dict] = {}
+    yaml_constructors: ClassVar[dict] = {}
 
 
 class PureJobLoader(_JobRules, yaml.SafeLoader):

@@ -219,7 +219,13 @@ def spec_error(file, error: ValidationError) -> SpecError:
     if kind not in ("value_error",) and not isinstance(given, (dict, list, tuple)):
         shown = repr(given) if not isinstance(given, int) or abs(given) < 10**30 else f"an integer of {len(str(abs(given)))} digits"
         message += f" (got {shown[:80]}{'...' if len(shown) > 80 else ''})"
+    if kind == "bool_type" and isinstance(given, str) and given.lower() in _YAML11_BOOLEANS:
+        message += "; booleans are true and false"
     return SpecError(file, path, message)
+
+
+#: YAML 1.1 spellings of booleans that the job loader reads as strings (docs/jobs.md)
+_YAML11_BOOLEANS = ("yes", "no", "on", "off", "y", "n")
 
 
 def parse_job(data: Any, file: str = "<job>") -> Job:

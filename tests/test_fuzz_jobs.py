@@ -31,12 +31,12 @@ CONFIGS = {path.name: job_yaml.load(path.read_text()) for path in sorted((ROOT /
 FOLDER = Path(tempfile.mkdtemp(prefix="graspplan-fuzz-"))
 runner = CliRunner()
 
-SETTINGS = dict(
-    deadline=None,
-    derandomize=True,
-    database=None,
-    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow, HealthCheck.data_too_large],
-)
+SETTINGS = {
+    "deadline": None,
+    "derandomize": True,
+    "database": None,
+    "suppress_health_check": [HealthCheck.function_scoped_fixture, HealthCheck.too_slow, HealthCheck.data_too_large],
+}
 
 
 def _checks_before_the_search(spec, file, base_dir, **options):

@@ -370,7 +370,7 @@ RULES = {
     "alias-blow-up": (LAUGHS, "aliases expand this document beyond 200000 values"),
     "sexagesimal": (yaml.safe_dump(GOOD).replace("starts: 1", "starts: 1:30"), "search.starts: Input should be a valid integer (got '1:30')"),
     "yes-boolean": (yaml.safe_dump(GOOD) + "output: {history: yes}\n", "output: duplicate key"),
-    "yes-as-bool": (yaml.safe_dump(_job(lambda j: j["output"].update(history="HISTORY"))).replace("HISTORY", "yes"), "output.history: Input should be a valid boolean (got 'yes')"),
+    "yes-as-bool": (yaml.safe_dump(_job(lambda j: j["output"].update(history="HISTORY"))).replace("HISTORY", "yes"), "output.history: Input should be a valid boolean (got 'yes'); booleans are true and false"),
     "timestamp": (yaml.safe_dump(_job(lambda j: j.update(name="NAME"))).replace("NAME", "2024-01-01"), None),
     "float-without-dot": (yaml.safe_dump(_job(lambda j: j["search"].update(tolerance="TOL"))).replace("TOL", "1e-9"), None),
     "shared-list-alias": (yaml.safe_dump(_job(lambda j: j["search"].update(tolerance=1e-9, initial=[[0.0, 0.0]] * 3))), None),
@@ -447,7 +447,7 @@ result.write_atomic(sys.argv[1], "x" * 100000)
 @pytest.mark.parametrize("how", ["unnamed", "named"])
 def test_a_writer_killed_mid_write_leaves_nothing_after_the_next_write(tmp_path, how):
     out = tmp_path / "out.json"
-    done = subprocess.run([sys.executable, "-c", _KILLED_WRITER, str(out), how], capture_output=True)
+    done = subprocess.run([sys.executable, "-c", _KILLED_WRITER, str(out), how], capture_output=True, check=False)
     assert done.returncode == -9
     assert not out.exists()
     left = [p.name for p in tmp_path.iterdir()]

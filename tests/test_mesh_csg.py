@@ -94,7 +94,7 @@ def test_rounded_transforms_match_the_sharp_ones():
         ({"shape": {"box": {"size": [1.0, 1.0, 1.0]}, "sphere": {"radius": 1.0}}}, "object.csg.shape", "exactly one"),
         ({"shape": {"sphere": {"radius": 1.0}, "rotate": [0.0, 90.0]}}, "object.csg.shape.rotate", ""),
         ({"shape": {"sphere": {"radius": 1.0}}, "segments": 3}, "object.csg.segments", ""),
-        ({"shape": BLOCK, "round": -1.0}, "object.csg.round", "greater than 0"),
+        ({"shape": BLOCK, "round": -1.0}, "object.csg.round", "greater than or equal to 0.000000001"),
     ],
 )
 def test_bad_csg_specs_name_the_key(csg, key, words):
