@@ -37,7 +37,7 @@ def guarded(file=None):
     command's input) and exit code 70, with the traceback only when ``GRASPPLAN_TRACEBACK`` is set.
     """
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+        warnings.simplefilter("default")  # once per place: a warning in a loop is not recorded a million times
         try:
             yield
         except GraspplanError as error:
