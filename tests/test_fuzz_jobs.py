@@ -12,6 +12,7 @@ each input costs milliseconds. Examples are derandomised (the same inputs every 
 from __future__ import annotations
 
 import copy
+import shutil
 import tempfile
 from pathlib import Path
 from types import SimpleNamespace
@@ -28,7 +29,10 @@ from graspplan.cli.main import app
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = {path.name: job_yaml.load(path.read_text()) for path in sorted((ROOT / "configs").glob("*.yaml"))}
-FOLDER = Path(tempfile.mkdtemp(prefix="graspplan-fuzz-"))
+BASE = Path(tempfile.mkdtemp(prefix="graspplan-fuzz-"))
+FOLDER = BASE / "configs"  # the configs name their meshes ../meshes/...
+FOLDER.mkdir()
+(BASE / "meshes").symlink_to(ROOT / "meshes")
 runner = CliRunner()
 
 SETTINGS = {
@@ -56,6 +60,12 @@ def _checks_before_the_search(spec, file, base_dir, **options):
     return SimpleNamespace(document={"schema": "graspplan.result/1"})
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _clean_up():
+    yield
+    shutil.rmtree(BASE, ignore_errors=True)
+
+
 @pytest.fixture(autouse=True)
 def _no_search(monkeypatch):
     monkeypatch.setattr(optimize_command, "run_job", _checks_before_the_search)
@@ -64,11 +74,6 @@ def _no_search(monkeypatch):
 def _run(content: bytes, name: str = "fuzz.yaml") -> None:
     job = FOLDER / name
     job.write_bytes(content)
-    for mesh in ("ellipsoid_1_1_3.stl", "gearwheel.stl", "gearwheel_remeshed.stl", "block_with_bore.stl", "l_bracket.stl"):
-        target = FOLDER.parent / "meshes" / mesh  # configs name ../meshes/...
-        if not target.exists():
-            target.parent.mkdir(exist_ok=True)
-            target.symlink_to(ROOT / "meshes" / mesh)
     result = runner.invoke(app, ["optimize", str(job)])
     assert "Traceback" not in result.stderr, result.stderr
     assert result.exit_code in (0, 2), (result.exit_code, result.stderr, content[:300])
