@@ -11,10 +11,11 @@ import typer
 from graspplan.errors import SpecError
 from graspplan.evaluate import COMMAND_LINE, evaluate_job, parse_metric_list
 from graspplan.result import to_json
+from graspplan.limits import check_contacts_file
 from graspplan.spec import load_job
 from graspplan.tolerances import DEFAULT
 
-from .common import announce_compiling, emit, guarded
+from .common import announce_compiling, check_folders, check_outputs, emit, guarded
 
 
 def evaluate(
@@ -31,11 +32,14 @@ def evaluate(
     ),
 ) -> None:
     """Compute the metrics and the force-closure certificate of given contacts (no optimisation)."""
-    with guarded():
+    with guarded(job):
+        check_outputs((output, "-o"))
+        check_folders((plot, "--plot"))
         if not (surface_tolerance >= 0 and normal_tolerance >= 0):
             raise SpecError(COMMAND_LINE, "--surface-tolerance, --normal-tolerance", "must not be negative")
         names = parse_metric_list(metrics)
         spec = load_job(job)
+        check_contacts_file(contacts)
         announce_compiling(spec)
         tolerances = replace(DEFAULT, surface_distance=surface_tolerance, surface_normal_degrees=normal_tolerance)
         document = evaluate_job(spec, contacts, str(job), job.parent, names, tolerances)
