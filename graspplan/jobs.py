@@ -130,7 +130,7 @@ def runner_for(kind: str, file: str) -> Runner:
 
 #: seconds a cold compile of each kind's kernels takes on an idle 2-core machine
 #: (``benchmarks/bench_first_run.py`` measures them)
-COMPILE_SECONDS = {"optimize": 35, "fixture": 35, "servo": 9}
+COMPILE_SECONDS = {"optimize": 40, "fixture": 40, "servo": 8}
 
 
 def compile_notice(job: Job) -> str | None:

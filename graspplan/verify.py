@@ -47,6 +47,7 @@ from .quality import (  # closed forms only: the registry would load every solve
     simplified,
 )
 from .surfaces.build import surface_deviation, tolerance_size
+from .limits import MAX_CONTACTS
 from .tolerances import DEFAULT, Tolerances
 
 EPSILONS = ("epsilon_l1", "epsilon_l2", "epsilon_linf")
@@ -217,7 +218,6 @@ _NEGATIVE_KEYS = ("kind", "torque_scale", "source", "direction", "polar_margin",
 #: metrics that are +inf outside force closure: the upper end of their bracket may be null
 _INFINITE_UPPER = ("max_normal_force", "min_analytic_center")
 #: at most this many contacts per grasp are read (a guard against absurd files)
-MAX_CONTACTS = 256
 
 
 @dataclass
@@ -294,7 +294,7 @@ def _entries(grasp: dict, where: str) -> list:
     if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
         raise ResultFormatError(f"{where}.contacts: a non-empty list of contact objects is needed")
     if len(entries) > MAX_CONTACTS:
-        raise ResultFormatError(f"{where}.contacts: {len(entries)} contacts, at most {MAX_CONTACTS} are read")
+        raise ResultFormatError(f"{where}.contacts: {len(entries)} contacts, more than the limit of {MAX_CONTACTS}")
     return entries
 
 

@@ -35,6 +35,7 @@ def jobs(tmp_path_factory):
     return sorted(folder.glob("*.yaml"))
 
 
+@pytest.mark.slow  # a Dask cluster / every example run and drawn: `pytest -m "not slow"` skips it
 def test_pool_and_dask_give_the_same_results(tmp_path, jobs, cluster):
     one = run_batch(jobs, tmp_path / "one", Engine(workers=1))
     two = run_batch(jobs, tmp_path / "two", Engine(workers=2))
@@ -62,6 +63,7 @@ def test_batch_result_is_the_single_job_result(tmp_path, jobs):
     assert block["best_quality"] == document["grasps"][0]["quality"]["value"]
 
 
+@pytest.mark.slow  # a Dask cluster / every example run and drawn: `pytest -m "not slow"` skips it
 def test_cli_runs_on_a_scheduler_address_and_on_a_local_dask_cluster(tmp_path, jobs, cluster):
     runner = CliRunner()
     folder = str(jobs[0].parent)

@@ -110,6 +110,7 @@ def _slow_jobs(folder: Path, count: int) -> list[Path]:
     return write_jobs(folder, count, starts=4, iterations=100)
 
 
+@pytest.mark.slow  # a Dask cluster / every example run and drawn: `pytest -m "not slow"` skips it
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads processes from /proc")
 def test_killed_batch_resumes_without_losing_or_repeating_work(tmp_path):
     files = _slow_jobs(tmp_path / "jobs", 5)

@@ -48,6 +48,7 @@ def _expected_files(document):
     return sorted(names)
 
 
+@pytest.mark.slow  # a Dask cluster / every example run and drawn: `pytest -m "not slow"` skips it
 @pytest.mark.parametrize("config", [c.name for c in example_configs()])
 def test_optimize_plot_writes_every_figure_of_every_example(plotted, config):
     job, out, plots = plotted[config]

@@ -52,6 +52,7 @@ def _check_scene(path, grasp):
     return scene
 
 
+@pytest.mark.slow  # a Dask cluster / every example run and drawn: `pytest -m "not slow"` skips it
 @pytest.mark.parametrize("config", [c.name for c in example_configs()])
 def test_render_writes_a_glb_with_one_marker_set_per_contact_and_a_png(results, config, tmp_path):
     out = results[config]

@@ -411,7 +411,7 @@ def test_evaluate_refuses_a_result_of_another_object(tmp_path, sphere_job, mixed
         (lambda c: c[0]["normal"].__setitem__(1, "abc"), "grasps[0].contacts[0].normal", "must be a list of 3 numbers"),
         (lambda c: c[0]["normal"].__setitem__(1, True), "grasps[0].contacts[0].normal", "must be a list of 3 numbers"),
         (lambda c: c[0].__setitem__("normal", {"x": 1}), "grasps[0].contacts[0].normal", "must be a list of 3 numbers"),
-        (lambda c: c.extend(c[:1] * 300), "grasps[0].contacts", "at most 256"),
+        (lambda c: c.extend(c[:1] * 300), "grasps[0].contacts", "more than the limit of 64"),
     ],
 )
 def test_evaluate_checks_each_contact_against_the_surface(tmp_path, sphere_job, change, key, words):

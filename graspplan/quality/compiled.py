@@ -394,7 +394,7 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
     rows, n = A.shape
     x = x0.copy()
     z_out = np.zeros(rows)
-    equations = 0
+    equations = np.int64(0)  # not the literal 0: one compiled signature of _search_direction, not two
     leading = 0  # the equations are the leading cones (the builders put them first)
     degree = 0.0
     for j in range(len(kinds)):
@@ -1000,7 +1000,7 @@ def polish(a, M, rows, d, lam):
             continue
         new_d = X[:6] / _norm(X[:6])
         new_h = X[6]
-        closed = support_value(a, M, new_d, L1)
+        closed = support_value(a, M, new_d, np.int64(L1))
         if not abs(closed - new_h) <= 1e-10 * abs(new_h):
             return -2, d, h, out_lam, out_u
         if not (closed <= h * (1.0 + 1e-9) and _norm(new_d - d) <= POLISH_RADIUS):

@@ -1,0 +1,96 @@
+"""First run: which jobs compile kernels, the notice before a cold compile, and numba's cache
+when the package folder cannot be written (a system-wide or read-only install)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from graspplan.cli.main import app
+from graspplan.jobs import compile_notice
+from graspplan.quality.kernels import uses_kernels
+from graspplan.spec import load_job
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "graspplan"
+
+PROBE = """
+import json, sys
+import numpy as np
+from graspplan.quality import compiled, kernels
+a = np.ascontiguousarray(np.eye(6)[:3])
+M = np.zeros((3, 3, 6))
+D = np.ascontiguousarray(np.eye(6))
+cached = kernels._dispatcher_cached(compiled.support_values)
+values = compiled.support_values(a, M, D, compiled.L1)
+print(json.dumps({
+    "values": values.tolist(),
+    "hits": sum(compiled.support_values.stats.cache_hits.values()),
+    "misses": sum(compiled.support_values.stats.cache_misses.values()),
+    "where": kernels.cache_directory(compiled, "support_values"),
+    "cached": cached,
+}))
+"""
+
+
+@pytest.mark.parametrize(
+    "quality, compiled",
+    [("max_normal_force", True), ("epsilon_l1", True), ("max_transfer", True), ("simplified_analytic_center", False),
+     ("min_analytic_center", False), ("fc_margin", False), ("distance", False)],
+)
+def test_only_epsilon_searches_run_the_kernels(quality, compiled):
+    assert uses_kernels(quality) is compiled
+
+
+def test_the_main_job_compiles_nothing_and_says_nothing():
+    assert compile_notice(load_job(ROOT / "configs" / "example5_symmetric.yaml")) is None
+
+
+def test_a_cold_cache_is_announced_once_on_stderr(tmp_path, monkeypatch):
+    """A g2 job whose kernels are not cached says so in one line on stderr, before any work (the
+    notice reads the cache's indexes; here they are made to look empty)."""
+    monkeypatch.setattr("graspplan.quality.kernels.kernels_cached", lambda *args, **kwargs: False)
+    job = ROOT / "configs" / "example2_max_normal_force.yaml"
+    assert compile_notice(load_job(job)).startswith("compiling kernels, one time (about ")
+    contacts = tmp_path / "contacts.json"
+    contacts.write_text(json.dumps({"grasps": [{"contacts": [{"coords": [0.0, 0.0]}, {"coords": [0.0, 2.0944]}, {"coords": [0.0, -2.0944]}]}]}))
+    result = CliRunner().invoke(app, ["evaluate", str(job), "--contacts", str(contacts), "-o", str(tmp_path / "out.json")])
+    assert result.exit_code == 0, result.output
+    lines = [line for line in result.stderr.splitlines() if "compiling kernels" in line]
+    assert len(lines) == 1 and lines[0].startswith("graspplan: compiling kernels, one time")
+    assert (tmp_path / "out.json").exists()
+
+
+def _copy_package(folder: Path) -> Path:
+    target = folder / "site" / "graspplan"
+    shutil.copytree(PACKAGE, target, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    # numba's in-tree cache cannot be made here: a plain file where the __pycache__ folder would be
+    # (file modes do not stop root, a file in the way does)
+    (target / "quality" / "__pycache__").write_text("not a folder")
+    return target.parent
+
+
+def test_kernels_cache_in_the_user_cache_folder_when_the_package_is_not_writable(tmp_path):
+    site = _copy_package(tmp_path)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env.update(PYTHONPATH=str(site), XDG_CACHE_HOME=str(tmp_path / "user-cache"), HOME=str(tmp_path))
+
+    def probe():
+        done = subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True, text=True, cwd=tmp_path, timeout=300)
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout)
+
+    first = probe()
+    assert first["where"].startswith(str(tmp_path / "user-cache" / "numba"))
+    assert first["misses"] == 1 and first["hits"] == 0 and first["cached"] is False
+    assert list((tmp_path / "user-cache" / "numba").rglob("*support_values*.nbi"))
+    second = probe()  # a new process loads what the first compiled
+    assert second["hits"] == 1 and second["misses"] == 0 and second["cached"] is True
+    assert second["values"] == first["values"]
