@@ -15,14 +15,21 @@ from .common import FAILED, OK, guarded
 INTERRUPTED = 130
 
 
-def _announce_kernels() -> None:
-    """Once, before a batch whose workers may compile the worst-direction kernels (not cached yet)."""
-    from graspplan.jobs import COMPILE_SECONDS
-    from graspplan.quality.kernels import kernels_cached
+def _announce_kernels(files) -> None:
+    """Once, before a batch one of whose jobs will compile kernels not cached yet (reading the job
+    files is cheap; one that cannot be read is left to the batch, which reports it as failed)."""
+    from graspplan.errors import GraspplanError
+    from graspplan.jobs import compile_notice
+    from graspplan.spec import load_job
 
-    if not kernels_cached():
-        seconds = COMPILE_SECONDS["optimize"]
-        typer.echo(f"graspplan batch: jobs of the epsilons, g1 and g2 compile kernels first, one time (about {seconds} s)", err=True)
+    for file in files:
+        try:
+            notice = compile_notice(load_job(file))
+        except (GraspplanError, OSError, ValueError):
+            continue
+        if notice:
+            typer.echo(f"graspplan batch: {notice}", err=True)
+            return
 
 
 def batch(
@@ -41,10 +48,17 @@ def batch(
     with guarded(output):
         files = find_job_files(jobs)
         engine = Engine(workers or default_workers(), scheduler, dask_local)
-        _announce_kernels()
         display = _Display()
+        announced = []
+
+        def update(state):
+            if not announced:  # the output folder is claimed and the jobs read: say it before any runs
+                announced.append(True)
+                _announce_kernels(files)
+            display.update(state)
+
         try:
-            report = run_batch(files, output, engine, force=force, progress=display.update)
+            report = run_batch(files, output, engine, force=force, progress=update)
         finally:
             display.close()
     counts = ", ".join(f"{report.count(s)} {s}" for s in ("done", "skipped", "failed", "interrupted") if s != "interrupted" or report.interrupted)

@@ -94,3 +94,18 @@ def test_kernels_cache_in_the_user_cache_folder_when_the_package_is_not_writable
     second = probe()  # a new process loads what the first compiled
     assert second["hits"] == 1 and second["misses"] == 0 and second["cached"] is True
     assert second["values"] == first["values"]
+
+
+@pytest.mark.parametrize("quality, notices", [("epsilon_l1", 1), ("simplified_analytic_center", 0)])
+def test_batch_announces_a_cold_compile_once_and_only_for_jobs_that_compile(tmp_path, monkeypatch, quality, notices):
+    monkeypatch.setattr("graspplan.quality.kernels.kernels_cached", lambda *args, **kwargs: False)
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.yaml").write_text(
+            "object: {sphere: {radius: 1.0}}\n"
+            "contacts: {count: 3, model: pcwf, mu: 0.5}\n"
+            f"quality: {quality}\n"
+            "search: {starts: 1, seed: 0, max_iterations: 2}\n"
+        )
+    result = CliRunner().invoke(app, ["batch", str(tmp_path / "a.yaml"), str(tmp_path / "b.yaml"), "-o", str(tmp_path / "out"), "--workers", "1"])
+    assert result.exit_code == 0, result.stderr
+    assert sum("compiling kernels, one time" in line for line in result.stderr.splitlines()) == notices
