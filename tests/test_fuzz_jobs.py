@@ -46,7 +46,7 @@ SETTINGS = {
 def _checks_before_the_search(spec, file, base_dir, **options):
     """What ``run_job`` checks before its first start, without the search."""
     from graspplan.problem import build_problem
-    from graspplan.servo.spec import check_servo
+    from graspplan.spec.servo import check_servo
     from graspplan.surfaces.mesh_loading import read_mesh
 
     kind = spec.object.kind

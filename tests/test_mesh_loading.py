@@ -8,7 +8,6 @@ import trimesh
 import yaml
 
 from graspplan.errors import SpecError
-from graspplan.mesh_spec import SmoothingSpec
 from graspplan.problem import build_problem, build_surface
 from graspplan.spec import load_job, parse_job
 from graspplan.surfaces.mesh_loading import load_mesh
@@ -75,7 +74,7 @@ def test_glb_scene_is_concatenated(tmp_path):
     two = sphere_mesh(radius=0.5, subdivisions=2, center=(3.0, 0.0, 0.0))
     scene = trimesh.Scene([one, two])
     scene.export(str(tmp_path / "pair.glb"))
-    mesh = load_mesh(tmp_path / "pair.glb", smoothing=SmoothingSpec(method="none"))
+    mesh = load_mesh(tmp_path / "pair.glb", smoothing="none")
     assert len(mesh.faces) == len(one.faces) + len(two.faces)
     assert mesh.volume == pytest.approx(one.volume + two.volume, rel=1e-6)
 
@@ -174,3 +173,16 @@ def test_initial_entries_on_a_mesh_must_be_points(tmp_path):
     path = job_file(tmp_path, {"path": "ball.stl"}, search={"initial": [[0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]})
     with pytest.raises(SpecError, match=r"search\.initial\[0\]: must be an \[x, y, z\] point"):
         build(path)
+
+
+def test_load_mesh_smooths_as_the_job_spec_does_by_default():
+    """load_mesh takes plain values; its defaults are those of ``object.mesh.smoothing``."""
+    import inspect
+    from dataclasses import asdict
+
+    from graspplan.spec import SmoothingSpec
+
+    defaults = {name: p.default for name, p in inspect.signature(load_mesh).parameters.items()}
+    spec = asdict(SmoothingSpec())
+    assert defaults["smoothing"] == spec.pop("method")
+    assert {name: defaults[name] for name in spec} == spec

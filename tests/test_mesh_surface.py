@@ -171,10 +171,9 @@ def test_retraction_is_exact_on_a_cad_mesh_with_sliver_triangles():
     """The gear (long thin triangles next to small ones): the local search still finds the closest point."""
     from pathlib import Path
 
-    from graspplan.mesh_spec import SmoothingSpec
     from graspplan.surfaces.mesh_loading import load_mesh
 
-    gear = MeshSurface(load_mesh(Path(__file__).parent.parent / "meshes" / "gearwheel.stl", smoothing=SmoothingSpec(method="none")))
+    gear = MeshSurface(load_mesh(Path(__file__).parent.parent / "meshes" / "gearwheel.stl", smoothing="none"))
     rng = np.random.default_rng(12)
     start = gear.random(rng, 60)
     for scale in (1e-3, 0.05, 0.25):

@@ -8,13 +8,13 @@ from ..contacts import ContactModel, ContactSet
 from ..errors import SpecError, SurfaceError
 from ..problem import build_surface
 from ..spec import Job, job_to_dict
+from ..spec.servo import ServoSpec, check_servo
 from ..surfaces import Sphere, StarSurface
 from .controller import ServoSystem
 from .engine import choose_engine, integrator_of
 from .kinematics import contact_forms
 from .motion import ObjectMotion
 from .simulate import ServoResult, final_normals, initial_state
-from .spec import ServoSpec, check_servo
 
 QUALITY = "simplified_analytic_center"
 

@@ -199,7 +199,7 @@ def _to_trimesh(manifold):
 
 
 def build_workpiece(spec, key: str = "csg"):
-    """The closed triangle mesh of a :class:`~graspplan.mesh_spec.CsgSpec`.
+    """The closed triangle mesh of a :class:`~graspplan.spec.mesh.CsgSpec`.
 
     Parameters
     ----------

@@ -185,7 +185,17 @@ def smooth_mesh(mesh, method: str, iterations: int, lamb: float, nu: float, name
     return smoothed
 
 
-def load_mesh(path, scale: float = 1.0, smoothing=None, max_edge: float | None = None, key: str = "mesh"):
+def load_mesh(
+    path,
+    scale: float = 1.0,
+    max_edge: float | None = None,
+    *,
+    smoothing: str = "taubin",
+    iterations: int = 10,
+    lamb: float = 0.5,
+    nu: float = 0.51,
+    key: str = "mesh",
+):
     """Read, scale, check, refine and smooth a mesh file: the mesh a :class:`MeshSurface` is built on.
 
     Parameters
@@ -193,11 +203,12 @@ def load_mesh(path, scale: float = 1.0, smoothing=None, max_edge: float | None =
     path : str or Path
     scale : float
         Multiplies the coordinates.
-    smoothing : SmoothingSpec or None
-        None: the defaults of :class:`graspplan.mesh_spec.SmoothingSpec` (Taubin, 10 half-steps,
-        lamb 0.5, nu 0.51).
     max_edge : float, optional
         Refine first, in the scaled units.
+    smoothing : {"taubin", "none"}
+        The smoothing method; ``iterations`` (half-steps, even), ``lamb`` and ``nu`` are Taubin's
+        parameters. The defaults are those of the job's ``object.mesh.smoothing``
+        (:class:`graspplan.spec.mesh.SmoothingSpec`; a test keeps the two equal).
     key : str
         Key of the mesh section under ``object`` (for error messages).
 
@@ -205,13 +216,10 @@ def load_mesh(path, scale: float = 1.0, smoothing=None, max_edge: float | None =
     -------
     trimesh.Trimesh
     """
-    from ..mesh_spec import SmoothingSpec
-
-    smoothing = SmoothingSpec() if smoothing is None else smoothing
     name = str(path)
     mesh = read_mesh(path, key=f"{key}.path")
     mesh.vertices = np.asarray(mesh.vertices, dtype=float) * float(scale)
     mesh = clean_mesh(mesh, name, key=f"{key}.path")
     if max_edge is not None:
         mesh = refine_mesh(mesh, max_edge, name, key=f"{key}.max_edge")
-    return smooth_mesh(mesh, smoothing.method, smoothing.iterations, smoothing.lamb, smoothing.nu, name, key=f"{key}.smoothing")
+    return smooth_mesh(mesh, smoothing, iterations, lamb, nu, name, key=f"{key}.smoothing")

@@ -28,9 +28,18 @@ def build_mesh_surface(spec, file: str = "<job>", base_dir: Path | None = None) 
         With the key under ``object`` and a message naming the mesh file.
     """
     if spec.kind == "mesh":
-        mesh_spec = spec.mesh
+        mesh_spec, smoothing = spec.mesh, spec.mesh.smoothing
         path = resolve_mesh_path(mesh_spec.path, file, base_dir)
-        mesh = load_mesh(path, mesh_spec.scale, mesh_spec.smoothing, mesh_spec.max_edge, key="mesh")
+        mesh = load_mesh(
+            path,
+            mesh_spec.scale,
+            mesh_spec.max_edge,
+            smoothing=smoothing.method,
+            iterations=smoothing.iterations,
+            lamb=smoothing.lamb,
+            nu=smoothing.nu,
+            key="mesh",
+        )
         name = str(path)
         key = "mesh.smoothing"
     elif spec.kind == "csg":

@@ -1,8 +1,7 @@
 """The ``servo:`` job section (contact-point servoing, paper Sec. VII), validated strictly.
 
-Frozen pydantic dataclasses with ``extra="forbid"`` and strict types, like ``graspplan.spec``;
-a bad value is a SpecError naming its key path (``servo.fingers[1].object``). This module
-imports only ``graspplan.errors`` from the rest of graspplan, so ``graspplan.spec`` can import it.
+Frozen pydantic dataclasses with ``extra="forbid"`` and strict types, like the rest of
+``graspplan.spec``; a bad value is a SpecError naming its key path (``servo.fingers[1].object``).
 Lengths are in the job's length unit (the configs use millimetres), times in seconds, angles in
 radians.
 """
@@ -10,22 +9,17 @@ radians.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Optional
+from typing import Literal, Optional
 
-from pydantic import ConfigDict, Field, model_validator
+from pydantic import model_validator
 from pydantic.dataclasses import dataclass
 
 from ..errors import SpecError
 from ..limits import MAX_SERVO_STEPS
+from .types import CONFIG as _CONFIG
+from .types import Float, NonNegativeFloat, PositiveFloat, PositiveInt, Vector3
 
-_CONFIG = ConfigDict(extra="forbid")
-
-Float = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
-NonNegativeFloat = Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
-PositiveInt = Annotated[int, Field(strict=True, ge=1)]
 Pair = tuple[Float, Float]
-Vector3 = tuple[Float, Float, Float]
 Twist = tuple[Float, Float, Float, Float, Float, Float]
 
 # At most this many integration steps (duration / time_step) in one run (docs/jobs.md, "Limits").

@@ -1,4 +1,4 @@
-"""Job specs: YAML read with the one safe loader (:mod:`graspplan.job_yaml`) into frozen dataclasses,
+"""The job: YAML read with the one safe loader (:mod:`graspplan.job_yaml`) into frozen dataclasses,
 validated strictly.
 
 Every section is a frozen pydantic dataclass with ``extra="forbid"`` and strict types, so an
@@ -14,29 +14,17 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Optional, Union
 
 import yaml
-from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+from pydantic import BeforeValidator, Field, TypeAdapter, ValidationError, model_validator
 from pydantic.dataclasses import dataclass
 
-from . import job_yaml, limits
-from .errors import SpecError
-from .fixture.spec import FixtureSpec
-from .limits import MAX_DEPTH, MAX_JOB_BYTES, read_limited
-from .mesh_spec import CsgSpec, MeshSpec
-from .servo.spec import ServoSpec
-
-_CONFIG = ConfigDict(extra="forbid")
-
-Int = Annotated[int, Field(strict=True)]
-PositiveInt = Annotated[int, Field(strict=True, ge=1)]
-NonNegativeInt = Annotated[int, Field(strict=True, ge=0)]
-Float = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
-Bool = Annotated[bool, Field(strict=True)]
-Vector3 = tuple[Float, Float, Float]
-#: a length of the object (docs/jobs.md, "Limits")
-Length = Annotated[float, Field(strict=True, ge=limits.MIN_LENGTH, le=limits.MAX_LENGTH, allow_inf_nan=False)]
-PositiveVector3 = tuple[Length, Length, Length]
-Friction = Annotated[float, Field(strict=True, ge=limits.MIN_FRICTION, le=limits.MAX_FRICTION, allow_inf_nan=False)]
+from .. import job_yaml, limits
+from ..errors import SpecError
+from ..limits import MAX_DEPTH, MAX_JOB_BYTES, read_limited
+from .fixture import FixtureSpec
+from .mesh import CsgSpec, MeshSpec
+from .servo import ServoSpec
+from .types import CONFIG as _CONFIG
+from .types import Bool, Float, Friction, Length, PositiveVector3
 
 
 def _check_aspect(radii) -> None:

@@ -14,19 +14,14 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import Annotated, Literal, Optional
 
-from pydantic import ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 from pydantic.dataclasses import dataclass
 
-from .limits import MAX_CSG_NODES, MAX_LENGTH, MIN_LENGTH
+from ..limits import MAX_CSG_NODES
+from .types import CONFIG as _CONFIG
+from .types import CoordinateVector3, Length, NonNegativeInt
 
-_CONFIG = ConfigDict(extra="forbid")
-
-# lengths and coordinates lie within graspplan.limits (docs/jobs.md, "Limits")
-_PositiveFloat = Annotated[float, Field(strict=True, ge=MIN_LENGTH, le=MAX_LENGTH, allow_inf_nan=False)]
-_Float = Annotated[float, Field(strict=True, ge=-MAX_LENGTH, le=MAX_LENGTH, allow_inf_nan=False)]
 _Fraction = Annotated[float, Field(strict=True, gt=0, lt=1, allow_inf_nan=False)]
-_NonNegativeInt = Annotated[int, Field(strict=True, ge=0)]
-_Vector3 = tuple[_Float, _Float, _Float]
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -39,7 +34,7 @@ class SmoothingSpec:
     """
 
     method: Literal["taubin", "none"] = "taubin"
-    iterations: _NonNegativeInt = 10
+    iterations: NonNegativeInt = 10
     lamb: _Fraction = 0.5
     nu: _Fraction = 0.51
 
@@ -62,9 +57,9 @@ class MeshSpec:
     """
 
     path: Annotated[str, Field(strict=True, min_length=1)]
-    scale: _PositiveFloat = 1.0
+    scale: Length = 1.0
     smoothing: SmoothingSpec = SmoothingSpec()
-    max_edge: Optional[_PositiveFloat] = None
+    max_edge: Optional[Length] = None
 
 
 # -- CSG ---------------------------------------------------------------------------------------
@@ -72,22 +67,22 @@ class MeshSpec:
 class BoxSpec:
     """Axis-aligned box centred at the origin, edge lengths ``size``."""
 
-    size: tuple[_PositiveFloat, _PositiveFloat, _PositiveFloat]
+    size: tuple[Length, Length, Length]
 
 
 @dataclass(frozen=True, config=_CONFIG)
 class CylinderSpec:
     """Cylinder along z centred at the origin."""
 
-    radius: _PositiveFloat
-    height: _PositiveFloat
+    radius: Length
+    height: Length
 
 
 @dataclass(frozen=True, config=_CONFIG)
 class BallSpec:
     """Sphere centred at the origin."""
 
-    radius: _PositiveFloat
+    radius: Length
 
 
 _PRIMITIVES = ("box", "cylinder", "sphere")
@@ -104,8 +99,8 @@ class CsgNode:
     union: Optional[tuple["CsgNode", ...]] = None
     difference: Optional[tuple["CsgNode", ...]] = None
     intersection: Optional[tuple["CsgNode", ...]] = None
-    rotate: Optional[_Vector3] = None
-    translate: Optional[_Vector3] = None
+    rotate: Optional[CoordinateVector3] = None
+    translate: Optional[CoordinateVector3] = None
 
     @model_validator(mode="after")
     def _exactly_one(self):
@@ -140,8 +135,8 @@ class CsgSpec:
     """
 
     shape: CsgNode
-    round: Optional[_PositiveFloat] = None
-    max_edge: Optional[_PositiveFloat] = None
+    round: Optional[Length] = None
+    max_edge: Optional[Length] = None
     segments: Annotated[int, Field(strict=True, ge=8, le=1024)] = 64
 
     @model_validator(mode="after")
