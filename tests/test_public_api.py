@@ -1,0 +1,47 @@
+"""The package's top level: an explicit ``__all__`` whose every name resolves, imported cheaply."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+import graspplan
+
+
+def test_every_public_name_resolves():
+    assert "__version__" in graspplan.__all__
+    assert len(set(graspplan.__all__)) == len(graspplan.__all__)
+    for name in graspplan.__all__:
+        assert getattr(graspplan, name) is not None, name
+    assert set(graspplan.__all__) <= set(dir(graspplan))
+
+
+def test_public_names_are_the_library_objects():
+    from graspplan import errors, evaluate, optimize, spec, verify
+
+    assert graspplan.load_job is spec.load_job and graspplan.parse_job is spec.parse_job and graspplan.Job is spec.Job
+    assert graspplan.run_job is optimize.run_job
+    assert graspplan.evaluate_job is evaluate.evaluate_job
+    assert graspplan.verify_result is verify.verify_result and graspplan.load_result is verify.load_result
+    for name in ("GraspplanError", "SpecError", "SurfaceError", "SolverError", "CertificateError"):
+        assert getattr(graspplan, name) is getattr(errors, name)
+        assert issubclass(getattr(graspplan, name), errors.GraspplanError)
+
+
+def test_an_unknown_name_is_an_attribute_error():
+    with pytest.raises(AttributeError, match="no attribute 'optimise'"):
+        graspplan.optimise
+
+
+def test_importing_graspplan_imports_no_heavy_module():
+    """``import graspplan`` loads the errors only; resolving the whole API still draws nothing."""
+    code = (
+        "import sys, graspplan; "
+        "heavy = ('numpy', 'pydantic', 'numba', 'matplotlib', 'trimesh', 'clarabel', 'typer'); "
+        "bad = [m for m in heavy if m in sys.modules]; assert not bad, bad; "
+        "from graspplan import *; "
+        "bad = [m for m in ('matplotlib', 'trimesh', 'typer', 'click') if m in sys.modules]; assert not bad, bad"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
