@@ -1,6 +1,7 @@
-"""Regenerate the meshes in this folder that graspplan made (see README.md beside this file).
+"""Regenerate the meshes in meshes/ that graspplan made (see meshes/README.md). From the
+repository root:
 
-    python meshes/make_meshes.py [--only NAME ...]
+    python -m scripts.make_meshes [--only NAME ...]
 
 - ``gearwheel_remeshed.stl``: ``gearwheel.stl`` (MIT, not made here) remeshed into near-uniform
   triangles: its signed distance (trimesh, positive inside) sampled on a 0.5 mm grid, trilinearly
@@ -23,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent
+ROOT = Path(__file__).resolve().parents[1]
+MESHES = ROOT / "meshes"
 
 
 def _trimesh_of(manifold):
@@ -41,7 +42,7 @@ def remeshed_gearwheel(grid_step: float = 0.5, edge: float = 0.9):
 
     from graspplan.surfaces.mesh_loading import clean_mesh, read_mesh
 
-    source = HERE / "gearwheel.stl"
+    source = MESHES / "gearwheel.stl"
     original = clean_mesh(read_mesh(source), str(source))
     low = original.bounds[0] - 2 * grid_step
     high = original.bounds[1] + 2 * grid_step
@@ -104,7 +105,7 @@ def main(argv=None):
 
     for name in args.only or MAKERS:
         mesh = MAKERS[name]()
-        export_mesh(mesh, HERE / name)
+        export_mesh(mesh, MESHES / name)
         print(f"{name}: {len(mesh.faces)} triangles, watertight {mesh.is_watertight}, volume {mesh.volume:.6g}")
 
 

@@ -7,8 +7,8 @@ Runs, for every example job in configs/ (example1 ... example5, those that exist
 
 so the committed pictures are exactly what the commands draw. Usage, from the repository root:
 
-    python docs/make_pictures.py            # every example
-    python docs/make_pictures.py example4   # only the examples whose file name contains a word
+    python -m scripts.make_pictures            # every example
+    python -m scripts.make_pictures example4   # only the examples whose file name contains a word
 """
 
 from __future__ import annotations
