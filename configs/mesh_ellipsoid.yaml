@@ -1,5 +1,5 @@
 # The paper's Example 1 ellipsoid (radii 1, 1, 3) as a triangle mesh (meshes/ellipsoid_1_1_3.stl,
-# 20,480 triangles, made by meshes/make_meshes.py), start from Example 1's start given as points.
+# 20,480 triangles, made by python -m scripts.make_meshes), start from Example 1's start given as points.
 name: mesh-ellipsoid
 object:
   mesh:

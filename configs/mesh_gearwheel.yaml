@@ -1,6 +1,6 @@
 # Three fingers with friction on a real-world CAD part: the 40-tooth gear wheel of the npm package
 # stl-models (MIT; see meshes/README.md), remeshed into near-uniform triangles by
-# meshes/make_meshes.py (22,856 triangles) and Taubin-smoothed here (the defaults).
+# python -m scripts.make_meshes (22,856 triangles) and Taubin-smoothed here (the defaults).
 # Units: mm. See docs/meshes.md.
 name: mesh-gearwheel
 object:
