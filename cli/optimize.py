@@ -7,11 +7,15 @@ from typing import Optional
 
 import typer
 
-from graspplan.optimize import run_job
+from graspplan.errors import SpecError
+from graspplan.jobs import kind_of, runner_for
 from graspplan.result import to_json
 from graspplan.spec import load_job
 
 from .common import announce_compiling, check_folders, check_outputs, emit, guarded, stderr_progress
+
+#: the job kinds ``graspplan optimize`` runs (through :func:`graspplan.jobs.runner_for`)
+KINDS = ("optimize", "fixture")
 
 
 def optimize(
@@ -27,15 +31,19 @@ def optimize(
         check_outputs((output, "-o"))
         check_folders((plot, "--plot"))
         spec = load_job(job)
+        kind = kind_of(spec)
+        if kind not in KINDS:
+            raise SpecError(job, kind, f"a {kind} job: run it with graspplan {kind}")
+        run_kind = runner_for(kind, str(job))
         announce_compiling(spec)
         update, close = stderr_progress(spec.search.starts, f"{spec.name}: starts")
         try:
-            run = run_job(spec, str(job), job.parent, workers=workers, progress=update, record=plot is not None)
+            outcome = run_kind(spec, str(job), job.parent, workers=workers, progress=update, record=plot is not None)
         finally:
             close()
-        emit(to_json(run.document), output)
+        emit(to_json(outcome.document), output)
         if plot is not None:
             from graspplan.plots import traces_from_run, write_figures
 
-            for path in write_figures(traces_from_run(run), plot):
+            for path in write_figures(traces_from_run(outcome.run), plot):
                 typer.echo(f"wrote {path}", err=True)

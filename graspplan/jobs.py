@@ -2,9 +2,11 @@
 
 A job's kind is named by the one top-level section that marks it (``fixture:``, ``servo:``); a job
 with none of them is a grasp optimisation. Each kind maps to a runner
-``run(job, file, base_dir) -> Outcome``: the result document to write and the few fields a batch
-summary shows. Runners are plain functions looked up in :data:`RUNNERS` (no dispatch by name on
-strings from the job).
+``run(job, file, base_dir, *, workers=1, progress=None, record=None) -> Outcome``: the result
+document to write, the few fields a batch summary shows, and the library's run (for plots).
+Runners are plain functions looked up in :data:`RUNNERS` (no dispatch by name on strings from the
+job); ``graspplan optimize`` and ``graspplan batch`` both find theirs with :func:`runner_for`, the
+one dispatcher from kind to runner.
 
 To add a kind: write its runner here (a few lines around the library call) and add one line to
 :data:`RUNNERS` and, when a section marks it, one entry to :data:`SECTIONS`.
@@ -32,14 +34,18 @@ class Outcome:
         The best value of the job's quality function (None when the kind has none).
     force_closure : bool or None
         Whether the best grasp is in force closure (None when the kind does not say).
+    run : JobRun or None
+        The library's run (problem, starts, chosen: for plots), for the kinds that have one.
     """
 
     document: dict
     best_quality: float | None = None
     force_closure: bool | None = None
+    run: Any = None
 
 
-Runner = Callable[[Job, str, Path], Outcome]
+#: ``run(job, file, base_dir, *, workers=1, progress=None, record=None) -> Outcome``
+Runner = Callable[..., Outcome]
 
 
 def best_grasp_fields(document: dict) -> tuple[Any, Any]:
@@ -51,23 +57,24 @@ def best_grasp_fields(document: dict) -> tuple[Any, Any]:
     return first.get("quality", {}).get("value"), first.get("force_closure")
 
 
-def run_optimize(job: Job, file: str, base_dir: Path) -> Outcome:
-    """A grasp optimisation (``graspplan optimize``), its starts run one after another."""
-    document = run_job(job, file, base_dir, workers=1).document
-    return Outcome(document, *best_grasp_fields(document))
+def run_optimize(job: Job, file: str, base_dir: Path, *, workers: int = 1, progress=None, record=None) -> Outcome:
+    """A grasp optimisation (:func:`graspplan.optimize.run_job`)."""
+    run = run_job(job, file, base_dir, workers=workers, progress=progress, record=record)
+    return Outcome(run.document, *best_grasp_fields(run.document), run=run)
 
 
-def run_fixture(job: Job, file: str, base_dir: Path) -> Outcome:
-    """A fixture layout (``fixture:`` section, docs/fixtures.md), its starts run one after another."""
+def run_fixture(job: Job, file: str, base_dir: Path, *, workers: int = 1, progress=None, record=None) -> Outcome:
+    """A fixture layout (``fixture:`` section, docs/fixtures.md)."""
     from .fixture.run import run_fixture_job  # local: the fixture package is only needed by fixture jobs
 
-    document = run_fixture_job(job, file, base_dir, workers=1).document
-    return Outcome(document, *best_grasp_fields(document))
+    run = run_fixture_job(job, file, base_dir, workers=workers, progress=progress, record=record)
+    return Outcome(run.document, *best_grasp_fields(run.document), run=run)
 
 
-def run_servo_job(job: Job, file: str, base_dir: Path) -> Outcome:
-    """Contact-point servoing (``servo:`` section, ``graspplan servo``); its best quality is g3 at the
-    end of the run, and it says nothing of force closure."""
+def run_servo_job(job: Job, file: str, base_dir: Path, *, workers: int = 1, progress=None, record=None) -> Outcome:
+    """Contact-point servoing (``servo:`` section, ``graspplan servo``): one trajectory, so
+    ``workers``, ``progress`` and ``record`` do not apply. Its best quality is g3 at the end of
+    the run, and it says nothing of force closure."""
     from .servo import run_servo  # local: the servo package is only needed by servo jobs
 
     document = run_servo(job, file).to_dict()
@@ -114,6 +121,12 @@ def job_kind(data: Any) -> str:
         return DEFAULT_KIND
     marked = [kind for section, kind in SECTIONS.items() if section in data]
     return marked[0] if len(marked) == 1 else (DEFAULT_KIND if not marked else "+".join(marked))
+
+
+def kind_of(job: Job) -> str:
+    """The kind of a parsed job (the spec parser has refused jobs with several marking sections)."""
+    marked = [kind for section, kind in SECTIONS.items() if getattr(job, section) is not None]
+    return marked[0] if marked else DEFAULT_KIND
 
 
 def runner_for(kind: str, file: str) -> Runner:

@@ -23,7 +23,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-import graspplan.cli.optimize as optimize_command
+import graspplan.jobs
 from graspplan import job_yaml
 from graspplan.cli.main import app
 
@@ -44,7 +44,7 @@ SETTINGS = {
 
 
 def _checks_before_the_search(spec, file, base_dir, **options):
-    """What ``run_job`` checks before its first start, without the search."""
+    """What the runners check before their first start, without the search."""
     from graspplan.problem import build_problem
     from graspplan.servo.spec import check_servo
     from graspplan.surfaces.mesh_loading import read_mesh
@@ -68,7 +68,8 @@ def _clean_up():
 
 @pytest.fixture(autouse=True)
 def _no_search(monkeypatch):
-    monkeypatch.setattr(optimize_command, "run_job", _checks_before_the_search)
+    for kind in ("optimize", "fixture"):
+        monkeypatch.setitem(graspplan.jobs.RUNNERS, kind, _checks_before_the_search)
 
 
 def _run(content: bytes, name: str = "fuzz.yaml") -> None:

@@ -18,6 +18,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+import graspplan.jobs
 from batch_helpers import load_summary, statuses, write_job
 from graspplan import job_yaml, limits
 from graspplan.cli.main import app
@@ -149,21 +150,17 @@ def test_bad_jobs_are_one_line_exit_2_no_output(tmp_path, content, words):
 def test_runtime_warnings_never_lengthen_an_error(tmp_path, monkeypatch):
     import warnings
 
-    import graspplan.cli.optimize as command
-
     def warn_then_fail(*args, **kwargs):
         warnings.warn("overflow encountered in multiply", RuntimeWarning)
         raise SpecError("job.yaml", "object", "boom")
 
-    monkeypatch.setattr(command, "run_job", warn_then_fail)
+    monkeypatch.setitem(graspplan.jobs.RUNNERS, "optimize", warn_then_fail)
     result = runner.invoke(app, ["optimize", str(_write(tmp_path, _job()))])
     assert _one_line(result, "object: boom")
 
 
 def test_an_unexpected_exception_is_one_line_naming_the_file(tmp_path, monkeypatch):
-    import graspplan.cli.optimize as command
-
-    monkeypatch.setattr(command, "run_job", lambda *a, **k: {}["missing"])
+    monkeypatch.setitem(graspplan.jobs.RUNNERS, "optimize", lambda *a, **k: {}["missing"])
     job = _write(tmp_path, _job())
     result = runner.invoke(app, ["optimize", str(job)])
     assert result.exit_code == 70
@@ -205,9 +202,7 @@ LIMITED = {
 
 @pytest.mark.parametrize("change, key, limit", LIMITED.values(), ids=LIMITED.keys())
 def test_sizes_beyond_the_limits_are_refused_before_any_work(tmp_path, monkeypatch, change, key, limit):
-    import graspplan.cli.optimize as command
-
-    monkeypatch.setattr(command, "run_job", lambda *a, **k: pytest.fail("work started"))
+    monkeypatch.setitem(graspplan.jobs.RUNNERS, "optimize", lambda *a, **k: pytest.fail("work started"))
     job = _write(tmp_path, _job(change))
     out = tmp_path / "out.json"
     began = time.perf_counter()
@@ -276,7 +271,8 @@ def _commands(tmp_path):
 @pytest.mark.parametrize("command", ["optimize", "evaluate", "servo", "export", "render"])
 @pytest.mark.parametrize("where", ["missing-parent", "folder", "unwritable", "parent-is-a-file"])
 def test_output_paths_are_checked_before_any_work(tmp_path, monkeypatch, command, where):
-    for module, name in (("optimize", "run_job"), ("evaluate", "evaluate_job"), ("servo", "run_servo"), ("export", "export_object")):
+    monkeypatch.setitem(graspplan.jobs.RUNNERS, "optimize", lambda *a, **k: pytest.fail("work started"))
+    for module, name in (("evaluate", "evaluate_job"), ("servo", "run_servo"), ("export", "export_object")):
         monkeypatch.setattr(f"graspplan.cli.{module}.{name}", lambda *a, **k: pytest.fail("work started"))
     suffix = {"export": ".stl", "render": ".glb"}.get(command, ".json")
     (tmp_path / "plain").write_text("x")
@@ -295,7 +291,7 @@ def test_output_paths_are_checked_before_any_work(tmp_path, monkeypatch, command
 
 
 def test_render_png_and_plot_folders_are_checked(tmp_path, monkeypatch):
-    monkeypatch.setattr("graspplan.cli.optimize.run_job", lambda *a, **k: pytest.fail("work started"))
+    monkeypatch.setitem(graspplan.jobs.RUNNERS, "optimize", lambda *a, **k: pytest.fail("work started"))
     commands = _commands(tmp_path)
     _one_line(runner.invoke(app, commands["render"] + ["--png", str(tmp_path / "no" / "x.png")]), "--png: ")
     (tmp_path / "plain").write_text("x")
@@ -379,7 +375,7 @@ RULES = {
 
 @pytest.mark.parametrize("text, words", RULES.values(), ids=RULES.keys())
 def test_loader_rules(tmp_path, monkeypatch, text, words):
-    monkeypatch.setattr("graspplan.cli.optimize.run_job", lambda *a, **k: pytest.fail("work started"))
+    monkeypatch.setitem(graspplan.jobs.RUNNERS, "optimize", lambda *a, **k: pytest.fail("work started"))
     job = _write(tmp_path, text)
     if words is None:  # read as meant: the job is valid
         spec = load_job(job)
