@@ -20,7 +20,7 @@ import copy
 import resource
 import time
 
-from graspplan.optimize import run_job
+from graspplan.fixture.run import run_fixture_job
 from graspplan.spec import parse_job
 
 
@@ -94,7 +94,7 @@ def main(argv=None):
     for label, spec, workers in runs:
         job = parse_job(copy.deepcopy(spec), "bench_fixture.yaml")
         began, cpu = time.perf_counter(), _cpu()
-        run = run_job(job, "bench_fixture.yaml", workers=workers)
+        run = run_fixture_job(job, "bench_fixture.yaml", workers=workers)
         seconds, cpu = time.perf_counter() - began, _cpu() - cpu
         first = first or seconds
         stats = run.document["stats"]

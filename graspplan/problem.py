@@ -99,17 +99,20 @@ def check_job(job: Job, surface: Surface, file: str = "<job>") -> None:
     reason = quality.applicable(template.models)
     if reason:
         raise SpecError(file, "quality", reason)
-    initial = job.search.initial
-    if initial is not None:
-        if len(initial) != job.contacts.count:
-            raise SpecError(
-                file, "search.initial", f"needs one entry per contact ({job.contacts.count}), got {len(initial)}"
-            )
-        for i, entry in enumerate(initial):
-            wanted = (2,) if surface.has_coords else (3,)
-            if len(entry) not in wanted + (3,):
-                what = "[u, v] surface coordinates or an [x, y, z] point" if surface.has_coords else "an [x, y, z] point"
-                raise SpecError(file, f"search.initial[{i}]", f"must be {what}, got {len(entry)} numbers")
+    if job.search.initial is not None:
+        check_initial(job.search.initial, job.contacts.count, surface, file)
+
+
+def check_initial(initial, count: int, surface: Surface, file: str = "<job>") -> None:
+    """``search.initial`` must have one entry per contact (``count``), each ``[u, v]`` surface
+    coordinates (where the surface has them) or an ``[x, y, z]`` point."""
+    if len(initial) != count:
+        raise SpecError(file, "search.initial", f"needs one entry per contact ({count}), got {len(initial)}")
+    for i, entry in enumerate(initial):
+        wanted = (2,) if surface.has_coords else (3,)
+        if len(entry) not in wanted + (3,):
+            what = "[u, v] surface coordinates or an [x, y, z] point" if surface.has_coords else "an [x, y, z] point"
+            raise SpecError(file, f"search.initial[{i}]", f"must be {what}, got {len(entry)} numbers")
 
 
 def initial_sample(job: Job, surface: Surface) -> SurfaceSample | None:

@@ -263,25 +263,6 @@ def contact_records(sample_points, normals, coords, template, roles=None) -> lis
     return records
 
 
-def grasp_record(rank: int, quality, value: float, reason: str, contacts: list, analysis, search: dict) -> dict:
-    """One ranked grasp in the result's shape."""
-    record = {
-        "rank": rank,
-        "quality": {"name": quality.name, "value": value, "sense": quality.sense.value},
-        "contacts": contacts,
-        "metrics": analysis.metrics,
-        "bounds": analysis.bounds,
-        "force_closure": analysis.force_closure,
-        "certificate": analysis.certificate,
-        "search": search,
-    }
-    if reason or not math.isfinite(value):
-        record["quality"]["reason"] = reason or "not finite"
-    if analysis.reasons:
-        record["reasons"] = analysis.reasons
-    return record
-
-
 def job_and_frame(job, problem) -> tuple:
     """The result's ``job`` (the job as understood, with the torque scale used) and ``frame``
     (centre of mass, torque scale, size) for a job run on ``problem``."""

@@ -152,11 +152,11 @@ def test_a_quality_function_that_does_not_apply_to_the_fixture_is_refused(tmp_pa
     assert result.exit_code == 2 and "fixture.yaml: quality: d_optimality is not defined for pcwf" in result.output
 
 
-def test_initial_is_refused_for_fixture_jobs(tmp_path):
+def test_an_initial_layout_that_breaks_the_rules_is_refused(tmp_path):
     data = block_job()
-    data["search"]["initial"] = [[0.0, 0.0]] * 9
-    result, _ = _run(tmp_path, data)
-    assert result.exit_code == 2 and "search.initial" in result.output
+    data["search"]["initial"] = [[0.0, 0.0, -20.0]] * 9  # nine contacts at one point: spacing, regions
+    result, out = _run(tmp_path, data)
+    assert result.exit_code == 2 and "search.initial" in result.output and not out.exists()
 
 
 def test_locators_alone_run_without_the_holding_rule_on_two_workers(tmp_path):

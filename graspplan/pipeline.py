@@ -1,0 +1,214 @@
+"""The search every optimising job kind runs: starts, multi-start flows, distinct ranked grasps,
+the chosen flows rechecked and continued, records with certified values, re-ranking, the result.
+
+Grasp jobs (:func:`graspplan.optimize.run_job`) run it with the defaults of :class:`Kind`; fixture
+jobs (:func:`graspplan.fixture.run.run_fixture_job`) pass their own start runner, roles, admission
+rule (only layouts that hold the part are ranked) and the ``fixture`` section of each layout. This
+module imports neither: kinds are clients of the pipeline, never the other way round.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from .analysis import analyse
+from .errors import SolverError, SpecError, SurfaceError
+from .flow import FlowSettings
+from .multistart import StartResult, distinct_ranked, rechecked, run_start, run_starts, start_samples
+from .problem import Problem
+from .records import GraspRecord, SearchRecord, run_record
+from .result import contact_records, job_and_frame, result_document
+from .spec import Job
+from .tolerances import DEFAULT, Tolerances
+
+#: relative difference between a flow's last value and the certified metric above which the flow's
+#: value is reported beside it (``search.flow_value``) and the grasps are re-ranked
+FLOW_VALUE_RTOL = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class JobRun:
+    """A finished optimisation: the document to write, and what made it (for plots)."""
+
+    document: dict
+    problem: Problem
+    starts: list  # StartResult, in start order
+    chosen: list  # StartResult, ranked
+
+
+@dataclass(frozen=True, eq=False)
+class Kind:
+    """What a job kind brings to the search; the defaults are a grasp job's.
+
+    Attributes
+    ----------
+    noun : str
+        What a result is called in messages (``"grasp"``, ``"layout"``).
+    runner : callable
+        ``runner(subject, index, sample, settings, record) -> StartResult``, module level (it runs in
+        worker processes): :func:`graspplan.multistart.run_start` or the kind's own.
+    subject : object or None
+        What ``runner`` takes (None: the problem).
+    flow_problem : Problem or None
+        The problem on which a chosen start's flow is continued after its recheck (None: the problem).
+    roles : tuple of str or None
+        Per contact, written into its record (fixtures: ``"locator"``, ``"clamp"``).
+    admit : callable or None
+        ``admit(result) -> bool`` for a successful start: whether its end point may be ranked
+        (None: every one may).
+    rejected : tuple of (str, str)
+        ``(stats key, message)``: where ``stats`` counts the successful starts not admitted, and
+        what to say when none was (``("", "")``: neither).
+    sections : callable or None
+        ``sections(result) -> tuple of (key, dict)``: the kind's own sections of a record.
+    section : str or None
+        The job's section named when no start can be drawn (None: the error is raised as it is).
+    """
+
+    noun: str = "grasp"
+    runner: Callable = run_start
+    subject: Any = None
+    flow_problem: Problem | None = None
+    roles: tuple | None = None
+    admit: Callable | None = None
+    rejected: tuple = ("", "")
+    sections: Callable | None = None
+    section: str | None = None
+
+
+GRASP = Kind()
+
+
+def run_search(
+    job: Job,
+    problem: Problem,
+    initial=None,
+    kind: Kind = GRASP,
+    file: str = "<job>",
+    workers: int = 1,
+    progress=None,
+    tolerances: Tolerances = DEFAULT,
+    record: bool | None = None,
+    began: float | None = None,
+) -> JobRun:
+    """Run ``job``'s search on ``problem`` from ``initial`` (a SurfaceSample, or None) and random starts.
+
+    ``record`` keeps every start's iteration history in memory (for plots) even when the job's
+    ``output.history`` does not write it; the document holds ``runs`` only when ``output.history``.
+    ``began`` is when the job started (``time.perf_counter()``; default: now), for ``stats.seconds``.
+
+    Raises
+    ------
+    SpecError
+        When no start can be drawn and the kind names a ``section``.
+    SolverError
+        When no start produced a grasp.
+    """
+    began = time.perf_counter() if began is None else began
+    settings = FlowSettings(job.search.max_iterations, job.search.tolerance, tolerances=tolerances)
+    try:
+        samples = start_samples(problem, job.search.starts, job.search.seed, initial)
+    except SurfaceError as error:
+        if kind.section is None:
+            raise
+        raise SpecError(file, kind.section, f"cannot draw an admissible start: {error}") from None
+    write_runs = job.output.history
+    record = write_runs if record is None else (record or write_runs)
+    subject = problem if kind.subject is None else kind.subject
+    results = run_starts(subject, samples, settings, record, workers, progress, runner=kind.runner)
+    admitted = [r for r in results if r.ok and (kind.admit is None or kind.admit(r))]
+    chosen = distinct_ranked(problem, admitted, job.output.keep, tolerances.distinct, job.search.tolerance)
+    if not chosen:
+        raise SolverError(_no_result(job, kind, results, admitted))
+    flow_problem = problem if kind.flow_problem is None else kind.flow_problem
+    chosen = [rechecked(flow_problem, result, settings, record) for result in chosen]
+    by_start = {result.start: result for result in chosen}
+    results = [by_start.get(result.start, result) for result in results]  # runs and plots show the whole flow
+    grasps = [
+        record_of_start(problem, rank, result, job.output.bounds, kind) for rank, result in enumerate(chosen, start=1)
+    ]
+    grasps = rerank(grasps, problem.quality)
+    stats = {"starts": len(results), "failed_starts": sum(1 for r in results if not r.ok)}
+    if kind.rejected[0]:
+        stats[kind.rejected[0]] = sum(1 for r in results if r.ok) - len(admitted)
+    stats["iterations"] = sum(r.iterations for r in results)
+    stats["seconds"] = round(time.perf_counter() - began, 3)
+    runs = [run_record(r) for r in results] if write_runs else None
+    job_record, frame = job_and_frame(job, problem)
+    document = result_document(job_record, [g.to_dict() for g in grasps], stats, frame, runs)
+    return JobRun(document, problem, results, chosen)
+
+
+def _no_result(job: Job, kind: Kind, results, admitted) -> str:
+    errors = "; ".join(r.error for r in results if r.error)[:500]
+    if kind.rejected[1] and any(r.ok for r in results) and not admitted:
+        errors = f"{kind.rejected[1]}{'; ' + errors if errors else ''}"
+    return f"no start of {job.name} produced a {kind.noun} ({errors or 'every value was infinite'})"
+
+
+def record_of_start(
+    problem: Problem, rank: int, result: StartResult, brackets: str = "epsilon_l1", kind: Kind = GRASP
+) -> GraspRecord:
+    """The record of one ranked start: contacts, every metric with the brackets asked for, the
+    certificate, how the search got there, and the kind's own sections.
+
+    The reported value is the metric's, computed with its bracket (whose search from the inner
+    polytope can find a worst direction the flow's evaluations missed); the flow's own value is
+    kept where the two differ by more than the inner solves' accuracy (a missed direction, not
+    rounding: the reference path's solves agree to about 1e-7)."""
+    sample = result.flow.sample
+    surface = problem.surface
+    coords = surface.coords_of(sample.points) if surface.has_coords else None
+    analysis = analyse(problem.contacts(sample), brackets=brackets, compiled=problem.compiled)
+    evaluation = result.flow.evaluation
+    value, flow_value = evaluation.value, None
+    certified = analysis.metrics.get(problem.quality.name)
+    if isinstance(certified, float) and math.isfinite(certified):
+        if abs(certified - value) > FLOW_VALUE_RTOL * abs(value):
+            flow_value = value
+        value = certified
+    search = SearchRecord(
+        result.start,
+        result.iterations,
+        result.flow.converged,
+        result.flow.reason.value,
+        None if result.phase_one is None else result.phase_one.iterations,
+        flow_value,
+    )
+    quality = problem.quality
+    return GraspRecord(
+        rank,
+        quality.name,
+        quality.sense.value,
+        value,
+        evaluation.reason,
+        contact_records(sample.points, sample.normals, coords, problem.template, roles=kind.roles),
+        analysis.metrics,
+        analysis.bounds,
+        analysis.force_closure,
+        analysis.certificate,
+        search,
+        analysis.reasons,
+        () if kind.sections is None else tuple(kind.sections(result)),
+    )
+
+
+def reported_order(values, differs, quality) -> list | None:
+    """Indices of grasps in order of their reported ``values`` (stable), or None when no value
+    ``differs`` from its flow's (then the search's ranking, ties included, stands)."""
+    if not any(differs):
+        return None
+    sign = quality.loss_sign()
+    return sorted(range(len(values)), key=lambda i: sign * values[i])
+
+
+def rerank(grasps: list, quality) -> list:
+    """New records in order of their reported quality values, ranks renumbered, when a reported
+    value differs from its flow's (:func:`reported_order`)."""
+    order = reported_order([g.value for g in grasps], [g.search.flow_value is not None for g in grasps], quality)
+    if order is None:
+        return grasps
+    return [grasps[i].with_rank(rank) for rank, i in enumerate(order, start=1)]
