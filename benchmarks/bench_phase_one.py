@@ -20,11 +20,12 @@ from __future__ import annotations
 import argparse
 import collections
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from graspplan import quality as registry
 from graspplan.flow import FlowSettings
-from graspplan.multistart import StartResult, phase_one, run_start, run_starts, start_samples
+from graspplan.multistart import StartResult, flow_into_closure, needs_phase_one, phase_one, run_start, run_starts, start_samples
 from graspplan.problem import Problem, build_problem, initial_sample
 from graspplan.spec import load_job
 
@@ -35,9 +36,21 @@ JOBS = (
 )
 
 
+def phase_one_before(problem, sample, settings, record=True):
+    """The previous phase one: plain ``fc_margin``, no gradient-sampling fallback."""
+    needed, error = needs_phase_one(problem, sample)
+    if not needed:
+        return None, error
+    plain = Problem(problem.surface, registry.get("fc_margin"), problem.template, problem.compiled)
+    return flow_into_closure(plain, sample, replace(settings, sampling=False), record)
+
+
+PHASE_ONE = {"before": phase_one_before, "after": phase_one}
+
+
 def run_start_before(problem, index, sample, settings, record=True):
     """``run_start`` with the previous phase one (plain fc_margin, no sampling fallback)."""
-    first, error = phase_one(problem, sample, settings, record, objective=registry.get("fc_margin"), sampling=False)
+    first, error = phase_one_before(problem, sample, settings, record)
     if error:
         return StartResult(index, None, first, f"start {index}: {error}")
     return run_start(problem, index, sample if first is None else first.sample, settings, record)
@@ -57,12 +70,10 @@ def setup(config: Path, quality: str | None, starts: int):
 
 
 def phase_one_row(problem, settings, samples, variant: str):
-    before = variant == "before"
-    objective = registry.get("fc_margin") if before else None
     began = time.perf_counter()
     needed, iterations, reasons = 0, 0, collections.Counter()
     for sample in samples:
-        flow, error = phase_one(problem, sample, settings, record=False, objective=objective, sampling=not before)
+        flow, error = PHASE_ONE[variant](problem, sample, settings, record=False)
         if flow is not None:
             needed += 1
             iterations += flow.iterations

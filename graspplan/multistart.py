@@ -77,30 +77,38 @@ def start_samples(problem: Problem, starts: int, seed: int, initial: SurfaceSamp
     return samples
 
 
-def phase_one(
-    problem: Problem, sample: SurfaceSample, settings: FlowSettings, record: bool = True, objective=None, sampling=True
-):
+def phase_one(problem: Problem, sample: SurfaceSample, settings: FlowSettings, record: bool = True):
     """Lead a start into force closure when the problem's function needs it.
 
     Returns ``(phase_one, error)``: the phase-one flow (None when none was needed) and why the
-    start failed (``""`` when it did not). The flow follows ``objective``, by default the floored
-    margin (:class:`~graspplan.quality.margin.PhaseOneMargin` with ``PHASE_ONE_FLOOR``), and
-    hands over when it reaches ``PHASE_ONE_TARGET``, which is exactly when ``fc_margin`` does,
-    with the gradient-sampling fallback of :mod:`graspplan.flow` (``sampling``). (``objective``
-    and ``sampling=False`` are for comparisons: ``benchmarks/bench_phase_one.py`` runs plain
-    ``fc_margin`` without the fallback, the rule before.)
+    start failed (``""`` when it did not). The flow follows the floored margin
+    (:class:`~graspplan.quality.margin.PhaseOneMargin` with ``PHASE_ONE_FLOOR``) with the
+    gradient-sampling fallback of :mod:`graspplan.flow`, and hands over when it reaches
+    ``PHASE_ONE_TARGET``, which is exactly when ``fc_margin`` does.
     """
+    needed, error = needs_phase_one(problem, sample)
+    if not needed:
+        return None, error
+    margin = Problem(problem.surface, PhaseOneMargin(PHASE_ONE_FLOOR), problem.template, problem.compiled)
+    return flow_into_closure(margin, sample, replace(settings, sampling=True), record)
+
+
+def needs_phase_one(problem: Problem, sample: SurfaceSample) -> tuple[bool, str]:
+    """``(needed, error)``: whether a start must first be led into force closure (the problem's
+    function needs it and the start is outside), and why it could not be evaluated (``""``)."""
     if not problem.quality.needs_force_closure:
-        return None, ""
+        return False, ""
     try:
         feasible = problem.evaluate(sample, gradient=False).feasible
     except (SolverError, SurfaceError) as error:
-        return None, str(error)
-    if feasible:
-        return None, ""
-    objective = PhaseOneMargin(PHASE_ONE_FLOOR) if objective is None else objective
-    margin = Problem(problem.surface, objective, problem.template, problem.compiled)
-    flow = gradient_flow(margin, sample, replace(settings, sampling=sampling), target=PHASE_ONE_TARGET, record=record)
+        return False, str(error)
+    return not feasible, ""
+
+
+def flow_into_closure(margin: Problem, sample: SurfaceSample, settings: FlowSettings, record: bool = True):
+    """``(flow, error)``: the flow of ``margin`` (a margin function) from ``sample`` until it
+    reaches ``PHASE_ONE_TARGET``; ``error`` says why it did not (``""`` when it did)."""
+    flow = gradient_flow(margin, sample, settings, target=PHASE_ONE_TARGET, record=record)
     if flow.reason is not StopReason.TARGET:
         return flow, f"phase one did not reach force closure ({flow.reason.value})"
     return flow, ""

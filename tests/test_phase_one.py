@@ -11,7 +11,14 @@ import pytest
 from graspplan import quality
 from graspplan.contacts import ContactModel
 from graspplan.flow import FlowSettings, StopReason, gradient_flow, sampled_descent, shortest_in_hull
-from graspplan.multistart import PHASE_ONE_FLOOR, PHASE_ONE_TARGET, phase_one, start_samples
+from graspplan.multistart import (
+    PHASE_ONE_FLOOR,
+    PHASE_ONE_TARGET,
+    flow_into_closure,
+    needs_phase_one,
+    phase_one,
+    start_samples,
+)
 from graspplan.problem import ContactTemplate, Problem, build_problem, initial_sample
 from graspplan.quality.base import Evaluation, QualityFunction, Sense
 from graspplan.quality.margin import Floor, PhaseOneMargin, solve_margin
@@ -21,6 +28,15 @@ from margin_helpers import contacts_with, directional_difference, ellipsoid_cont
 
 ROOT = Path(__file__).resolve().parents[1]
 fc_margin = quality.get("fc_margin")
+
+
+def plain_phase_one(problem, sample, settings, record=False):
+    """The rule before the floored margin: plain fc_margin, no gradient-sampling fallback."""
+    needed, error = needs_phase_one(problem, sample)
+    if not needed:
+        return None, error
+    plain = Problem(problem.surface, fc_margin, problem.template, problem.compiled)
+    return flow_into_closure(plain, sample, settings, record)
 
 
 def _floored(floor):
@@ -80,7 +96,7 @@ def test_a_zero_margin_plateau_stalls_fc_margin_but_not_the_floored_margin():
     # ellipsoid and the third is idle: fc_margin = 0 on an open set, zero gradient
     problem, samples = _example2()
     settings = FlowSettings(100, 1e-9)
-    stalled, error = phase_one(problem, samples[23], settings, record=False, objective=fc_margin, sampling=False)
+    stalled, error = plain_phase_one(problem, samples[23], settings)
     assert stalled.reason is StopReason.LINE_SEARCH and error
     contacts = problem.contacts(stalled.sample)
     plain = solve_margin(contacts)
@@ -168,7 +184,7 @@ def test_gear_starts_reach_force_closure_where_plain_fc_margin_stalled():
     problem = Problem(problem.surface, quality.get("max_normal_force"), problem.template)
     samples = start_samples(problem, 12, job.search.seed, initial_sample(job, problem.surface))
     settings = FlowSettings(300, 1e-9)
-    before = [i for i, s in enumerate(samples) if phase_one(problem, s, settings, False, fc_margin, sampling=False)[1]]
+    before = [i for i, s in enumerate(samples) if plain_phase_one(problem, s, settings)[1]]
     assert before == [1, 2, 4, 7, 8, 9]
     for i in before:
         flow, error = phase_one(problem, samples[i], settings, record=False)
