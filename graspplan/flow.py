@@ -139,84 +139,127 @@ def gradient_flow(
     record : bool
         Keep the history of accepted iterates.
     """
-    surface = problem.surface
-    size = surface.size
+    size = problem.surface.size
     sign = problem.quality.loss_sign()
-    tol = settings.tolerance
+    history = _History(problem.surface, record)
     loss, gradient, evaluation, message = _try_loss(problem, start)
-    values, points = [], []
-
-    def remember(sample, value):
-        if record:
-            values.append(value)
-            points.append(sample.points)
-
-    def finish(sample, evaluation, iterations, reason, message=""):
-        history = {}
-        if record:
-            history = {"value": np.array(values), "points": np.array(points)}
-            if surface.has_coords:
-                k = sample.count
-                history["coords"] = surface.coords_of(history["points"].reshape(-1, 3)).reshape(-1, k, 2)
-        return FlowResult(sample, evaluation, iterations, reason, message, history)
-
     if loss is None:
-        return finish(start, evaluation, 0, StopReason.FAILED, message)
+        return history.finish(start, evaluation, 0, StopReason.FAILED, message)
     sample = start
-    remember(sample, sign * loss)
+    history.remember(sample, sign * loss)
     step = None
     short = 0  # consecutive short steps of a flow with a target (see SHORT_STEPS)
-    max_move = settings.max_step * size
     for iteration in range(settings.max_iterations):
-        if target is not None and sign * (evaluation.value - target) <= 0:
-            return finish(sample, evaluation, iteration, StopReason.TARGET)
+        if _reached_target(evaluation, target, sign):
+            return history.finish(sample, evaluation, iteration, StopReason.TARGET)
         squares = (gradient * gradient).sum(axis=1)
         gnorm2 = float(squares.sum())
-        norms = np.sqrt(squares)
-        # a flow with a target (phase one) does not stop short of it on a small gradient or a
-        # small decrease: near a zero margin both are small long before the target is reached
-        floor = 0.0 if target is not None else tol * max(1.0, abs(loss))
-        if np.sqrt(gnorm2) * size <= floor:
-            return finish(sample, evaluation, iteration, StopReason.GRADIENT)
-        largest = float(norms.max())
-        if step is None:
-            step = 0.1 * size / largest
-        step = min(step, max_move / largest)
-        accepted = None
-        for _ in range(60):
-            trial = surface.step(sample, -step * gradient)
-            new_loss, new_gradient, new_evaluation, _ = _try_loss(problem, trial)
-            if new_loss is not None and new_loss <= loss - settings.tolerances.armijo * step * gnorm2:
-                accepted = (trial, new_loss, new_gradient, new_evaluation)
-                break
-            step *= settings.tolerances.line_search_shrink
-            if step * largest < 1e-15 * size:
-                break
+        largest = float(np.sqrt(squares).max())
+        if _gradient_is_small(gnorm2, loss, size, settings.tolerance, target):
+            return history.finish(sample, evaluation, iteration, StopReason.GRADIENT)
+        step = _capped_step(step, largest, size, settings)
+        accepted, step = _line_search(problem, sample, gradient, loss, gnorm2, largest, step, settings)
         if target is not None and settings.sampling:
-            if accepted is None:
-                accepted = sampled_descent(problem, sample, gradient, loss, settings)
-            elif _longest_move(accepted[0], sample) < SAMPLING_RADII[0] * size:
-                # a short step: a ridge of the objective (a kink the gradient runs across)
-                alternative = sampled_descent(problem, sample, gradient, loss, settings)
-                if alternative is not None and alternative[1] < accepted[1]:
-                    accepted = alternative
-            short = short + 1 if accepted is not None and _longest_move(accepted[0], sample) < SAMPLING_RADII[0] * size else 0
-            if short >= SHORT_STEPS:  # stationary at the sampling's scale: a nonsmooth local optimum
-                accepted = None
+            accepted, short = _with_sampling(problem, sample, gradient, loss, accepted, short, settings)
         if accepted is None:
-            return finish(sample, evaluation, iteration, StopReason.LINE_SEARCH)
+            return history.finish(sample, evaluation, iteration, StopReason.LINE_SEARCH)
         trial, new_loss, new_gradient, new_evaluation = accepted
-        # Barzilai-Borwein step for the next iteration (vector transport by re-projection)
-        s = trial.points - sample.points
-        y = new_gradient - gradient
-        sy = float((s * y).sum())
-        step = float((s * s).sum()) / sy if sy > 0 else 2.0 * step
+        step = _barzilai_borwein(sample, trial, gradient, new_gradient, step)
         change = loss - new_loss
         sample, loss, gradient, evaluation = trial, new_loss, new_gradient, new_evaluation
-        remember(sample, sign * loss)
-        if target is None and change <= tol * max(1.0, abs(loss)):
-            return finish(sample, evaluation, iteration + 1, StopReason.VALUE)
-    return finish(sample, evaluation, settings.max_iterations, StopReason.MAX_ITERATIONS)
+        history.remember(sample, sign * loss)
+        if _value_has_settled(change, loss, settings.tolerance, target):
+            return history.finish(sample, evaluation, iteration + 1, StopReason.VALUE)
+    return history.finish(sample, evaluation, settings.max_iterations, StopReason.MAX_ITERATIONS)
+
+
+class _History:
+    """The accepted iterates of one flow (when recorded), and the flow's result."""
+
+    def __init__(self, surface, record: bool):
+        self.surface, self.record = surface, record
+        self.values, self.points = [], []
+
+    def remember(self, sample: SurfaceSample, value: float) -> None:
+        if self.record:
+            self.values.append(value)
+            self.points.append(sample.points)
+
+    def finish(self, sample, evaluation, iterations: int, reason: StopReason, message: str = "") -> FlowResult:
+        history = {}
+        if self.record:
+            history = {"value": np.array(self.values), "points": np.array(self.points)}
+            if self.surface.has_coords:
+                k = sample.count
+                history["coords"] = self.surface.coords_of(history["points"].reshape(-1, 3)).reshape(-1, k, 2)
+        return FlowResult(sample, evaluation, iterations, reason, message, history)
+
+
+def _reached_target(evaluation, target: float | None, sign: float) -> bool:
+    """Whether a flow with a target has reached it (in the direction of improvement)."""
+    return target is not None and sign * (evaluation.value - target) <= 0
+
+
+def _gradient_is_small(gnorm2: float, loss: float, size: float, tolerance: float, target: float | None) -> bool:
+    """The gradient test. A flow with a target (phase one) does not stop short of it on a small
+    gradient: near a zero margin the gradient is small long before the target is reached."""
+    floor = 0.0 if target is not None else tolerance * max(1.0, abs(loss))
+    return np.sqrt(gnorm2) * size <= floor
+
+
+def _value_has_settled(change: float, loss: float, tolerance: float, target: float | None) -> bool:
+    """The value-change test (never for a flow with a target, as for the gradient test)."""
+    return target is None and change <= tolerance * max(1.0, abs(loss))
+
+
+def _capped_step(step: float | None, largest: float, size: float, settings: FlowSettings) -> float:
+    """The trial step length: the previous one (first: a tenth of the size for the largest
+    contact's gradient), capped so that no contact moves more than ``max_step`` of the size."""
+    if step is None:
+        step = 0.1 * size / largest
+    return min(step, settings.max_step * size / largest)
+
+
+def _line_search(problem, sample, gradient, loss: float, gnorm2: float, largest: float, step: float, settings):
+    """Backtracking (Armijo) along ``-gradient`` from ``step``: ``(accepted, step)``, ``accepted``
+    ``(trial, loss, gradient, evaluation)`` or None, ``step`` the last length tried."""
+    size = problem.surface.size
+    for _ in range(60):
+        trial = problem.surface.step(sample, -step * gradient)
+        new_loss, new_gradient, new_evaluation, _ = _try_loss(problem, trial)
+        if new_loss is not None and new_loss <= loss - settings.tolerances.armijo * step * gnorm2:
+            return (trial, new_loss, new_gradient, new_evaluation), step
+        step *= settings.tolerances.line_search_shrink
+        if step * largest < 1e-15 * size:
+            break
+    return None, step
+
+
+def _with_sampling(problem, sample, gradient, loss: float, accepted, short: int, settings):
+    """The gradient-sampling fallback of a flow with a target (module docstring): ``(accepted,
+    short)`` after a failed line search or a short step, ``short`` the count of consecutive short
+    steps (at ``SHORT_STEPS`` the flow is stationary at the sampling's scale: nothing is accepted)."""
+    radius = SAMPLING_RADII[0] * problem.surface.size
+    if accepted is None:
+        accepted = sampled_descent(problem, sample, gradient, loss, settings)
+    elif _longest_move(accepted[0], sample) < radius:
+        # a short step: a ridge of the objective (a kink the gradient runs across)
+        alternative = sampled_descent(problem, sample, gradient, loss, settings)
+        if alternative is not None and alternative[1] < accepted[1]:
+            accepted = alternative
+    short = short + 1 if accepted is not None and _longest_move(accepted[0], sample) < radius else 0
+    if short >= SHORT_STEPS:  # a nonsmooth local optimum
+        accepted = None
+    return accepted, short
+
+
+def _barzilai_borwein(sample: SurfaceSample, trial: SurfaceSample, gradient, new_gradient, step: float) -> float:
+    """The next iteration's step (Barzilai-Borwein, vector transport by re-projection); twice
+    the last step where the curvature along the step is not positive."""
+    s = trial.points - sample.points
+    y = new_gradient - gradient
+    sy = float((s * y).sum())
+    return float((s * s).sum()) / sy if sy > 0 else 2.0 * step
 
 
 #: radii (fractions of the object's size) of the gradient-sampling fallback, largest first
