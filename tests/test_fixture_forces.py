@@ -59,7 +59,7 @@ def test_clamping_force_matches_an_independent_linear_program():
 def test_locators_alone_cannot_hold_a_lifting_force():
     locators = block_321(BOTTOM, SIDE, END, torque_scale=L)
     solved = least_clamping_force(locators, np.zeros(6, dtype=bool), _wrench([0.0, 0.0, 10.0], [0.0, 0.0, 0.0]))
-    assert not solved.holds and solved.total == np.inf and solved.status == "PrimalInfeasible"
+    assert not solved.holds and solved.total == np.inf and solved.status == "infeasible"
 
 
 def test_friction_at_a_clamp_resists_a_sideways_force():

@@ -12,7 +12,7 @@ from graspplan import quality
 from graspplan.cones import cone_value
 from graspplan.contacts import ContactSet, cone_axis, grasp_map
 from graspplan.errors import SolverError
-from graspplan.quality import margin as margin_module
+from graspplan.solvers import clarabel_adapter
 from graspplan.quality.margin import MarginStatus, solve_margin
 from margin_helpers import (
     contacts_with,
@@ -113,7 +113,7 @@ def test_a_single_contact_has_no_internal_force():
 
 def test_an_unsolved_status_is_a_solver_error_never_a_value(monkeypatch, rng):
     contacts = ellipsoid_contacts(rng, 3)
-    monkeypatch.setattr(margin_module, "_SOLVED", {})  # every Clarabel status now counts as a failure
+    monkeypatch.setattr(clarabel_adapter, "STATUS_MAP", {})  # every Clarabel status now counts as a failure
     with pytest.raises(SolverError, match="Clarabel stopped with status Solved"):
         fc_margin.evaluate(contacts)
 

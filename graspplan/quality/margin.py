@@ -35,7 +35,8 @@ wherever ``m >= delta`` (the optimal internal force of ``m`` then already has ev
 push), so ``m_delta`` measures how far that contact is from resisting the free wrench, and its
 gradient moves it. The floor rows add ``sum_i w_i x_i^T dxi_i`` to ``dm`` (``w_i`` their multipliers).
 
-Only this module imports ``clarabel``.
+The SOCP is solved through :mod:`graspplan.solvers.clarabel_adapter`, whose status map decides
+what counts as solved (``AlmostSolved`` only outside strict mode).
 """
 
 from __future__ import annotations
@@ -43,10 +44,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse
 
 from ..contacts import ContactModel, ContactSet, cone_axis, grasp_map, grasp_map_adjoint
-from ..errors import SolverError
+from ..solvers import clarabel_adapter
+from ..solvers.clarabel_adapter import SolveStatus
+from ..solvers.conic_form import NONNEG, SOC, ZERO
 from ..tolerances import DEFAULT, Tolerances
 from ..vectors import cross
 from .base import Evaluation, QualityFunction, Sense, register
@@ -60,12 +62,9 @@ FORCE_CLOSURE_MARGIN = 1e-9
 class MarginStatus:
     """graspplan's own names for the outcome of the margin SOCP."""
 
-    SOLVED = "solved"  # Clarabel: Solved
-    INACCURATE = "solved_inaccurate"  # Clarabel: AlmostSolved (an error in strict mode)
+    SOLVED = SolveStatus.OPTIMAL.value  # Clarabel: Solved
+    INACCURATE = SolveStatus.OPTIMAL_INACCURATE.value  # Clarabel: AlmostSolved (an error in strict mode)
     NO_INTERNAL_FORCE = "no_internal_force"  # xi orthogonal to null(G), found before solving: -inf
-
-
-_SOLVED = {"Solved": MarginStatus.SOLVED, "AlmostSolved": MarginStatus.INACCURATE}
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,8 +205,6 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT, floor: 
             iterations=0,
             **common,
         )
-    import clarabel
-
     offsets = contacts.offsets
     maps = _cone_maps(contacts)
     E = G if rank == 6 else Vt[:rank]
@@ -219,7 +216,7 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT, floor: 
     A[:rank, :n] = E
     A[rank, :n] = xi
     b[rank] = 1.0
-    cones = [clarabel.ZeroConeT(rank + 1)]
+    kinds, sizes = [ZERO], [rank + 1]
     row = rank + 1
     for i, model in enumerate(contacts.models):
         j, size = offsets[i], model.size
@@ -227,7 +224,8 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT, floor: 
         # s = M (x_i - t xi_i) in K_i, i.e. A rows = -M [I, -xi_i]
         A[row : row + size, j : j + size] = -M
         A[row : row + size, n] = M @ xi[j : j + size]
-        cones.append(clarabel.NonnegativeConeT(1) if model is ContactModel.FPC else clarabel.SecondOrderConeT(size))
+        kinds.append(NONNEG if model is ContactModel.FPC else SOC)
+        sizes.append(size)
         row += size
     q = np.zeros(n + 1 + extra)
     q[n] = -1.0
@@ -239,20 +237,14 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT, floor: 
             A[row + i, n + 1 + i] = -1.0
             A[row + k + i, n + 1 + i] = -1.0
         b[row : row + k] = -floor.level
-        cones.append(clarabel.NonnegativeConeT(2 * k))
+        kinds.append(NONNEG)
+        sizes.append(2 * k)
         q[n + 1 :] = floor.weight
-    P = scipy.sparse.csc_matrix((n + 1 + extra, n + 1 + extra))
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
     # tighter than Clarabel's defaults (1e-8): the envelope gradient inherits the solver's accuracy
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
-    solver = clarabel.DefaultSolver(P, q, scipy.sparse.csc_matrix(A), b, cones, settings)
-    solution = solver.solve()
-    status = str(solution.status)
-    mapped = _SOLVED.get(status)
-    if mapped is None or (mapped == MarginStatus.INACCURATE and tolerances.strict):
-        raise SolverError(f"fc_margin: Clarabel stopped with status {status}")
-    z = np.asarray(solution.z, dtype=float)
+    solution = clarabel_adapter.solve(q, A, b, kinds, sizes, tolerance=1e-10)
+    solution.require("fc_margin", tolerances.strict)
+    mapped = MarginStatus.INACCURATE if solution.status is SolveStatus.OPTIMAL_INACCURATE else MarginStatus.SOLVED
+    z = solution.z
     cone_multiplier = _cone_multiplier(contacts, maps, z, rank + 1)
     normal_multiplier = float(z[rank])
     # stationarity in x: c = G^T z_G + z_1 xi (- w_i xi_i with a floor), c - z_1 xi orthogonal to null(G)
@@ -262,7 +254,7 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT, floor: 
         floor_multiplier = z[row : row + k].copy()
         balance = balance + np.repeat(floor_multiplier, np.diff(offsets)) * xi
     wrench_multiplier = np.linalg.lstsq(G.T, balance, rcond=None)[0]
-    solution_x = np.asarray(solution.x, dtype=float)
+    solution_x = solution.x
     value = float(solution_x[n]) if floor is None else -float(q @ solution_x)
     return MarginSolution(
         value=value,
@@ -271,7 +263,7 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT, floor: 
         wrench_multiplier=wrench_multiplier,
         normal_multiplier=normal_multiplier,
         cone_multiplier=cone_multiplier,
-        iterations=int(solution.iterations),
+        iterations=solution.iterations,
         shift=None if floor is None else float(solution_x[n]),
         floor_multiplier=floor_multiplier,
         **common,

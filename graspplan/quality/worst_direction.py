@@ -36,6 +36,7 @@ import numpy as np
 
 from ..contacts import ContactModel
 from ..errors import SolverError
+from ..solvers import clarabel_adapter
 from . import compiled
 from .support import Budget, SupportFunction
 
@@ -391,12 +392,7 @@ def worst_direction(
 class _PlaneProblem:
     """Clarabel data of ``min h(y) s.t. d . y = 1`` with d in row 0 (set per step), built once."""
 
-    P: object
-    q: np.ndarray
-    A: object
-    b: np.ndarray
-    cones: list
-    settings: object
+    problem: clarabel_adapter.ConicProblem
     positions: np.ndarray  # entries of A.data holding row 0 (the plane's normal d)
     blocks: list  # per contact: first row of its cone block
 
@@ -494,26 +490,14 @@ def plane_data(support: SupportFunction) -> PlaneData:
     return PlaneData(q, np.vstack(rows), b, np.array(kinds, dtype=np.int64), np.array(sizes, dtype=np.int64), np.array(blocks, dtype=np.int64))
 
 
-def _plane_problem(support: SupportFunction) -> _PlaneProblem:
-    """The Clarabel form of :func:`plane_data`."""
-    import clarabel
-    import scipy.sparse as sparse
-
+def _plane_problem(support: SupportFunction) -> clarabel_adapter.ConicProblem:
+    """The Clarabel form of :func:`plane_data`, and the entries of ``A.data`` holding row 0."""
     data = plane_data(support)
-    makers = {compiled.ZERO: clarabel.ZeroConeT, compiled.NONNEG: clarabel.NonnegativeConeT, compiled.SOC: clarabel.SecondOrderConeT}
-    cones = [makers[int(kind)](int(size)) for kind, size in zip(data.kinds, data.sizes)]
-    A = sparse.csc_matrix(data.A)
-    A.sort_indices()
-    positions = A.indptr[:6].copy()
-    if not np.all(A.indices[positions] == 0):  # pragma: no cover - guaranteed by the dense row 0
+    problem = clarabel_adapter.ConicProblem(data.q, data.A, data.b.copy(), data.kinds, data.sizes, tolerance=1e-10)
+    positions = problem.A.indptr[:6].copy()
+    if not np.all(problem.A.indices[positions] == 0):  # pragma: no cover - guaranteed by the dense row 0
         raise SolverError("tangent-plane problem: row 0 is not first in its columns")
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.tol_gap_abs = 1e-10
-    settings.tol_gap_rel = 1e-10
-    settings.tol_feas = 1e-10
-    nz = len(data.q)
-    return _PlaneProblem(sparse.csc_matrix((nz, nz)), data.q, A, data.b.copy(), cones, settings, positions, list(data.blocks))
+    return _PlaneProblem(problem, positions, list(data.blocks))
 
 
 def tangent_plane_step(support: SupportFunction, d: np.ndarray):
@@ -526,30 +510,29 @@ def tangent_plane_step(support: SupportFunction, d: np.ndarray):
         ``x*`` in ``FC ∩ U`` with ``G x* = eta d`` (eta the plane's multiplier, ``h`` at a stationary
         point): L1/LINF ``x_i = z0_i nu~_i - B_i^T zr_i`` from contact i's cone dual ``(z0_i, zr_i)``;
         L2 the dual of the norm cone.
-    """
-    import clarabel
 
-    problem = support.cache.get("plane")
-    if problem is None:
-        problem = support.cache["plane"] = _plane_problem(support)
-    problem.A.data[problem.positions] = d
-    solution = clarabel.DefaultSolver(
-        problem.P, problem.q, problem.A, problem.b, problem.cones, problem.settings
-    ).solve()
-    status = str(solution.status)
-    if status not in ("Solved", "AlmostSolved"):
-        raise SolverError(f"tangent-plane step of the worst direction: Clarabel {status}")
-    x = np.asarray(solution.x)
-    z = np.asarray(solution.z)
+    Raises
+    ------
+    SolverError
+        When the step is not solved (the adapter's status map; the search has no strict mode, so
+        ``AlmostSolved`` is accepted).
+    """
+    plane = support.cache.get("plane")
+    if plane is None:
+        plane = support.cache["plane"] = _plane_problem(support)
+    plane.problem.A.data[plane.positions] = d
+    solution = plane.problem.solve().require("tangent-plane step of the worst direction")
+    x = solution.x
+    z = solution.z
     y = x[:6]
     contacts = support.contacts
     offsets = contacts.offsets
     if support.budget is Budget.L2:
-        start = problem.blocks[0] + 1
+        start = plane.blocks[0] + 1
         force = -z[start : start + offsets[-1]]
     else:
         force = np.zeros(offsets[-1])
-        for i, row in enumerate(problem.blocks):
+        for i, row in enumerate(plane.blocks):
             m = len(support.B[i])
             x_i = z[row] * support.normal_parts[i]
             if m:
