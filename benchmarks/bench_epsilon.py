@@ -25,9 +25,9 @@ from graspplan.contacts import ContactSet
 from graspplan.flow import FlowSettings, gradient_flow
 from graspplan.multistart import run_starts, start_samples
 from graspplan.problem import build_problem, initial_sample
-from graspplan.quality.hull import bracket, pyramid_epsilon
-from graspplan.quality.support import SupportFunction
-from graspplan.quality.worst_direction import worst_direction
+from graspplan.quality.epsilon.bracket import bracket, pyramid_epsilon
+from graspplan.quality.epsilon.support_function import SupportFunction
+from graspplan.quality.epsilon.worst_direction import worst_direction
 from graspplan.spec import load_job
 from graspplan.surfaces import Ellipsoid
 

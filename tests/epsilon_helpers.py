@@ -128,8 +128,8 @@ def gauge_by_program(contacts: ContactSet, budget: str, w: np.ndarray) -> float:
 @functools.lru_cache(maxsize=None)
 def closed_grasp(model: str, count: int, seed: int = 0, mu: float = 0.6, torque_scale: float = 1.5):
     """A force-closure contact set on the ellipsoid (1, 1.5, 2): random, found by a seeded search."""
-    from graspplan.quality.support import SupportFunction
-    from graspplan.quality.worst_direction import worst_direction
+    from graspplan.quality.epsilon.support_function import SupportFunction
+    from graspplan.quality.epsilon.worst_direction import worst_direction
 
     rng = np.random.default_rng(seed)
     surface = Ellipsoid([1.0, 1.5, 2.0])

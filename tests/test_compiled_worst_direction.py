@@ -1,6 +1,7 @@
-"""The compiled worst-direction path (graspplan.quality.compiled) against the reference path
-(numpy and Clarabel in worst_direction.py): the conic solver, the Newton polish, the whole
-search, its fallbacks, and the cone algebra it is built on."""
+"""The compiled worst-direction path (graspplan.quality.epsilon.kernels, on the conic solver of
+graspplan.solvers.conic_kernels) against the reference path (numpy and Clarabel in
+worst_direction.py): the conic solver, the Newton polish, the whole search, its fallbacks, and
+the cone algebra it is built on."""
 
 from __future__ import annotations
 
@@ -9,9 +10,10 @@ import pytest
 from epsilon_helpers import closed_grasp
 
 from graspplan import cones
-from graspplan.quality import compiled
-from graspplan.quality import worst_direction as wd
-from graspplan.quality.support import SupportFunction
+from graspplan.quality.epsilon import kernels as compiled
+from graspplan.solvers import conic_kernels
+from graspplan.quality.epsilon import worst_direction as wd
+from graspplan.quality.epsilon.support_function import SupportFunction
 
 MODELS = [("pcwf", 3), ("pcwf", 5), ("sfce", 3), ("fpc", 7)]
 
@@ -20,7 +22,7 @@ def _inside(rng, kinds, sizes):
     v = []
     for kind, size in zip(kinds, sizes):
         block = rng.normal(size=size)
-        if kind == compiled.NONNEG:
+        if kind == conic_kernels.NONNEG:
             block = np.abs(block) + 0.1
         else:
             block[0] = np.linalg.norm(block[1:]) + rng.uniform(0.05, 1.0)
@@ -38,38 +40,38 @@ def _matrix(apply, rows):
 
 
 def test_nesterov_todd_scaling_and_jordan_algebra(rng):
-    kinds = np.array([compiled.SOC, compiled.NONNEG, compiled.SOC])
+    kinds = np.array([conic_kernels.SOC, conic_kernels.NONNEG, conic_kernels.SOC])
     sizes = np.array([3, 2, 4])
     rows = int(sizes.sum())
     for _ in range(5):
         s, z = _inside(rng, kinds, sizes), _inside(rng, kinds, sizes)
         square, lam, w, eta = np.zeros((rows, rows)), np.zeros(rows), np.zeros(rows), np.ones(3)
-        compiled._scaling(s, z, kinds, sizes, square, lam, w, eta)
-        W = _matrix(lambda v, out: compiled._apply_w(v, kinds, sizes, w, eta, s, z, out, False), rows)
-        W_inverse = _matrix(lambda v, out: compiled._apply_w(v, kinds, sizes, w, eta, s, z, out, True), rows)
+        conic_kernels._scaling(s, z, kinds, sizes, square, lam, w, eta)
+        W = _matrix(lambda v, out: conic_kernels._apply_w(v, kinds, sizes, w, eta, s, z, out, False), rows)
+        W_inverse = _matrix(lambda v, out: conic_kernels._apply_w(v, kinds, sizes, w, eta, s, z, out, True), rows)
         np.testing.assert_allclose(W @ W_inverse, np.eye(rows), atol=1e-12)
         np.testing.assert_allclose(W @ z, lam, atol=1e-12)  # lambda = W z = W^-1 s
         np.testing.assert_allclose(W_inverse @ s, lam, atol=1e-12)
         np.testing.assert_allclose(W_inverse @ W_inverse, square, atol=1e-12)
         np.testing.assert_allclose(W, W.T, atol=1e-12)
         r, quotient, back = rng.normal(size=rows), np.zeros(rows), np.zeros(rows)
-        compiled._jordan_divide(lam, r, kinds, sizes, quotient)
-        compiled._jordan_product(lam, quotient, kinds, sizes, back)
+        conic_kernels._jordan_divide(lam, r, kinds, sizes, quotient)
+        conic_kernels._jordan_product(lam, quotient, kinds, sizes, back)
         np.testing.assert_allclose(back, r, atol=1e-12)
 
 
 def test_max_step_reaches_the_cone_boundary(rng):
-    kinds = np.array([compiled.SOC, compiled.NONNEG, compiled.SOC])
+    kinds = np.array([conic_kernels.SOC, conic_kernels.NONNEG, conic_kernels.SOC])
     sizes = np.array([3, 2, 4])
     for _ in range(20):
         v = _inside(rng, kinds, sizes)
         dv = rng.normal(size=len(v)) * 3
-        alpha = compiled._max_step(v, dv, kinds, sizes)
+        alpha = conic_kernels._max_step(v, dv, kinds, sizes)
         if np.isfinite(alpha):
-            assert compiled._interior(v + (1 - 1e-9) * alpha * dv, kinds, sizes)
-            assert not compiled._interior(v + (1 + 1e-9) * alpha * dv, kinds, sizes)
+            assert conic_kernels._interior(v + (1 - 1e-9) * alpha * dv, kinds, sizes)
+            assert not conic_kernels._interior(v + (1 + 1e-9) * alpha * dv, kinds, sizes)
         else:
-            assert compiled._interior(v + 1e6 * dv, kinds, sizes)
+            assert conic_kernels._interior(v + 1e6 * dv, kinds, sizes)
 
 
 @pytest.mark.parametrize("model,count", MODELS)
@@ -84,8 +86,8 @@ def test_conic_solver_matches_clarabel_on_tangent_plane_programs(model, count, b
         A[0, :6] = d
         start = np.zeros(A.shape[1])
         compiled.plane_start(support.a, support.M, d, A.shape[1] - 6, start)
-        status, x, z, iterations = compiled.conic_solve(data.q, A, data.b, data.kinds, data.sizes, start, wd.COMPILED_GAP)
-        assert status == compiled.SOLVED and iterations < compiled.MAX_IPM
+        status, x, z, iterations = conic_kernels.conic_solve(data.q, A, data.b, data.kinds, data.sizes, start, wd.COMPILED_GAP)
+        assert status == conic_kernels.SOLVED and iterations < conic_kernels.MAX_IPM
         # the same optimum as Clarabel: the value of the normalised step over d . y
         direction, _ = wd.tangent_plane_step(support, d)
         reference = support.values(direction[None])[0] / (d @ direction)
@@ -93,10 +95,10 @@ def test_conic_solver_matches_clarabel_on_tangent_plane_programs(model, count, b
         # primal feasible, dual feasible (q + A^T z = 0, z in the dual cones), small gap
         s = data.b - A @ x
         assert abs(s[0]) < 1e-9
-        assert compiled._interior(s[1:] + 1e-12, data.kinds[1:], data.sizes[1:])
+        assert conic_kernels._interior(s[1:] + 1e-12, data.kinds[1:], data.sizes[1:])
         assert np.abs(data.q + A.T @ z).max() < 1e-7
-        assert compiled._interior(z[1:] + 1e-12, data.kinds[1:], data.sizes[1:])
-        assert s[1:] @ z[1:] <= wd.COMPILED_GAP * abs(data.q @ x) + compiled.ABSOLUTE_GAP
+        assert conic_kernels._interior(z[1:] + 1e-12, data.kinds[1:], data.sizes[1:])
+        assert s[1:] @ z[1:] <= wd.COMPILED_GAP * abs(data.q @ x) + conic_kernels.ABSOLUTE_GAP
 
 
 @pytest.mark.parametrize("model,count", MODELS)
@@ -165,7 +167,7 @@ def test_failed_polish_falls_back_to_reference_steps(monkeypatch):
 
 @pytest.mark.parametrize("model,count", [("pcwf", 3), ("pcwf", 6), ("fpc", 7)])
 def test_compiled_l2_values_match_the_numpy_projection(model, count, rng):
-    from graspplan.quality.support import project_batch
+    from graspplan.quality.epsilon.support_function import project_batch
 
     contacts = closed_grasp(model, count)
     support = SupportFunction(contacts, "l2")
@@ -194,7 +196,7 @@ def test_apex_directions_make_a_whole_friction_disk_supporting(model, count):
 def test_bracket_search_from_facets_recovers_a_missed_minimum(rng):
     """Handed a poor local minimum, the L1 bracket's search from the inner polytope's nearest
     facets finds the global one (the full search's value) and keeps the bracket certified."""
-    from graspplan.quality.hull import bracket
+    from graspplan.quality.epsilon.bracket import bracket
 
     support = SupportFunction(closed_grasp("pcwf", 4), "l1")
     best = wd.worst_direction(support)

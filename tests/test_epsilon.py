@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 
 from graspplan import cones, quality
 from graspplan.contacts import ContactSet
-from graspplan.quality.hull import bracket, pyramid_epsilon
-from graspplan.quality.support import Budget, SupportFunction
-from graspplan.quality.worst_direction import worst_direction
+from graspplan.quality.epsilon.bracket import bracket, pyramid_epsilon
+from graspplan.quality.epsilon.support_function import Budget, SupportFunction
+from graspplan.quality.epsilon.worst_direction import worst_direction
 
 MODELS = [("pcwf", 3), ("sfce", 3), ("fpc", 7)]
 BUDGETS = ["l1", "l2", "linf"]

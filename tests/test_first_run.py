@@ -24,7 +24,8 @@ PACKAGE = ROOT / "graspplan"
 PROBE = """
 import json, sys
 import numpy as np
-from graspplan.quality import compiled, kernels
+from graspplan.quality import kernels
+from graspplan.quality.epsilon import kernels as compiled
 a = np.ascontiguousarray(np.eye(6)[:3])
 M = np.zeros((3, 3, 6))
 D = np.ascontiguousarray(np.eye(6))
@@ -73,7 +74,8 @@ def _copy_package(folder: Path) -> Path:
     shutil.copytree(PACKAGE, target, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
     # numba's in-tree cache cannot be made here: a plain file where the __pycache__ folder would be
     # (file modes do not stop root, a file in the way does)
-    (target / "quality" / "__pycache__").write_text("not a folder")
+    for kernels in (target / "quality" / "epsilon", target / "solvers"):  # the folders of the numba kernels
+        (kernels / "__pycache__").write_text("not a folder")
     return target.parent
 
 

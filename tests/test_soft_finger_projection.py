@@ -19,7 +19,7 @@ from scipy.spatial.transform import Rotation
 from graspplan import quality
 from graspplan.cones import project_elliptic
 from graspplan.contacts import ContactModel, ContactSet, grasp_map
-from graspplan.quality.support import Budget, SupportFunction
+from graspplan.quality.epsilon.support_function import Budget, SupportFunction
 
 MU, MT = 0.5, 0.1
 

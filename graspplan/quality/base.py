@@ -140,7 +140,7 @@ def get(name: str, compiled: bool | None = None, **options) -> QualityFunction:
 
 
 # Modules whose import registers functions, in the order their names are listed.
-_MODULES = ("simplified", "classical", "epsilon", "margin", "analytic_center", "positioning")
+_MODULES = ("simplified", "classical", "epsilon.functions", "margin", "analytic_center", "positioning")
 
 
 def _load():

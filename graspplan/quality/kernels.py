@@ -2,7 +2,7 @@
 
 The worst-direction search of the L1 and LINF epsilons (and the L2 support values) has two
 implementations that the tests hold together: the numba kernels of
-:mod:`graspplan.quality.compiled` and the numpy and Clarabel reference path. The kernels are
+:mod:`graspplan.quality.epsilon.kernels` and the numpy and Clarabel reference path. The kernels are
 2-3 times faster per search but take about half a minute to compile on a 2-core machine, once:
 numba caches them on disk (beside the package, in ``__pycache__``; where that folder is not
 writable, in the per-user cache directory, ``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``; or
@@ -49,14 +49,14 @@ def kernels_cached(module=None, names=ENTRY_POINTS) -> bool:
     """Whether the kernels ``names`` of ``module`` (default: the worst-direction kernels) load
     from numba's cache rather than compile. Cheap: it reads the cache indexes, compiles nothing."""
     if module is None:
-        from . import compiled as module
+        from .epsilon import kernels as module
     return all(_dispatcher_cached(getattr(module, name)) for name in names)
 
 
 def cache_directory(module=None, name: str = "refine") -> str | None:
     """Where numba keeps (or will keep) the kernels of ``module`` (None when caching is off)."""
     if module is None:
-        from . import compiled as module
+        from .epsilon import kernels as module
     cache = getattr(getattr(module, name), "_cache", None)
     return getattr(cache, "_cache_path", None)
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..contacts import ContactModel, ContactSet, grasp_map
-from .support import Budget, SupportFunction
+from ...contacts import ContactModel, ContactSet, grasp_map
+from .support_function import Budget, SupportFunction
 from .worst_direction import WorstDirection, refine, seed_directions
 
 

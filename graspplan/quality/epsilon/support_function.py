@@ -21,9 +21,9 @@ import enum
 
 import numpy as np
 
-from ..cones import project_elliptic
-from ..contacts import ContactModel, ContactSet, grasp_map
-from . import compiled as kernels
+from ...cones import project_elliptic
+from ...contacts import ContactModel, ContactSet, grasp_map
+from . import kernels
 
 
 class Budget(str, enum.Enum):
@@ -49,7 +49,7 @@ class SupportFunction:
         ``B_i G_i^T`` padded with zero rows.
     compiled : bool
         Whether its searches and L2 values may run on the compiled kernels
-        (:mod:`graspplan.quality.compiled`); False keeps them on the numpy and Clarabel reference
+        (:mod:`graspplan.quality.epsilon.kernels`); False keeps them on the numpy and Clarabel reference
         path, which needs no compiling (see :func:`graspplan.quality.kernels.uses_kernels`).
     """
 

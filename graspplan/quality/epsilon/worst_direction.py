@@ -15,11 +15,11 @@ Strategy (measured in ``benchmarks/bench_epsilon.py``):
    smooth Newton method applies).
 
 The subproblem's dual gives the maximising force ``x*`` in ``FC ∩ U`` with ``d*^T G x* = r``,
-from which Danskin's theorem gives the gradient of r (see ``epsilon.py``).
+from which Danskin's theorem gives the gradient of r (see ``functions.py``).
 
 Two implementations of the same iteration (``COMPILED`` chooses; the tests compare them):
 
-* *compiled* (L1, LINF; :mod:`graspplan.quality.compiled`): screening, the steps (a small
+* *compiled* (L1, LINF; :mod:`graspplan.quality.epsilon.kernels`): screening, the steps (a small
   primal-dual interior-point method to a relative gap of ``COMPILED_GAP``) and, for L1, a
   Newton polish of the winner's optimality conditions, which gives r and x* to rounding; LINF
   ends with reference steps;
@@ -34,11 +34,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..contacts import ContactModel
-from ..errors import SolverError
-from ..solvers import clarabel_adapter
-from . import compiled
-from .support import Budget, SupportFunction
+from ...contacts import ContactModel
+from ...errors import SolverError
+from ...solvers import clarabel_adapter
+from ...solvers.conic_form import NONNEG, SOC, ZERO
+from . import kernels
+from .support_function import Budget, SupportFunction
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,7 +50,7 @@ class WorstDirection:
     ----------
     value : float
         ``h(d*)`` in closed form at ``direction``: an upper bound on r, equal to r at the global
-        minimiser (see :mod:`graspplan.quality.hull` for the certified lower bound).
+        minimiser (see :mod:`graspplan.quality.epsilon.bracket` for the certified lower bound).
     direction : (6,) float
         Unit wrench direction d*.
     force : (n,) float
@@ -188,7 +189,7 @@ def refine_reference(support: SupportFunction, d0: np.ndarray, max_steps: int = 
 
 @dataclass(frozen=True, eq=False)
 class KernelData:
-    """Arrays of one support function for :mod:`graspplan.quality.compiled` (L1 / LINF)."""
+    """Arrays of one support function for :mod:`graspplan.quality.epsilon.kernels` (L1 / LINF)."""
 
     plane: PlaneData
     normal_parts: np.ndarray  # (k, 4) nu~_i, zero-padded
@@ -211,7 +212,7 @@ def kernel_data(support: SupportFunction) -> KernelData:
             m, c = support.B[i].shape
             B[i, :m, :c] = support.B[i]
             rows[i] = m
-        budget = compiled.L1 if support.budget is Budget.L1 else compiled.LINF
+        budget = kernels.L1 if support.budget is Budget.L1 else kernels.LINF
         offsets = np.asarray(support.contacts.offsets, dtype=np.int64)
         data = support.cache["kernel"] = KernelData(plane_data(support), normal_parts, B, rows, offsets, budget)
     return data
@@ -237,17 +238,17 @@ def _refine_compiled(support: SupportFunction, d0: np.ndarray, max_steps: int):
     the force being the last step's approximate dual (see :func:`refine`)."""
     data = kernel_data(support)
     plane = data.plane
-    status, value, direction, force, steps = compiled.refine(
+    status, value, direction, force, steps = kernels.refine(
         plane.q, plane.A, plane.b, plane.kinds, plane.sizes, support.a, support.M, plane.blocks, data.rows,
         data.normal_parts, data.B, data.offsets, data.budget, np.asarray(d0, dtype=float), max_steps, 1e-10, 3, COMPILED_GAP,
     )  # fmt: skip
-    if status != compiled.SOLVED:
+    if status != kernels.SOLVED:
         return None
     return float(value), direction, force, int(steps)
 
 
 def _newton_polish(support: SupportFunction, value, direction, force, steps):
-    """L1: Newton polish (:func:`compiled.polish`) of a compiled refinement: the value to
+    """L1: Newton polish (:func:`kernels.polish`) of a compiled refinement: the value to
     rounding and the exact maximising force; None where the polish fails its checks."""
     if support.budget is not Budget.L1 or value <= 0:
         return None
@@ -255,7 +256,7 @@ def _newton_polish(support: SupportFunction, value, direction, force, steps):
     offsets = data.offsets
     k = support.contacts.count
     lam = np.array([force[offsets[i] : offsets[i + 1]] @ data.normal_parts[i, : offsets[i + 1] - offsets[i]] for i in range(k)])
-    code, d, h, lam, u = compiled.polish(support.a, support.M, data.rows, direction, np.maximum(lam, 0.0))
+    code, d, h, lam, u = kernels.polish(support.a, support.M, data.rows, direction, np.maximum(lam, 0.0))
     if code != 1 or not h <= value * (1.0 + 1e-9):
         return None
     x = np.zeros(offsets[-1])
@@ -281,7 +282,7 @@ def _polished(support: SupportFunction, value, direction, force, steps):
 def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, polish: bool = True):
     """Tangent-plane iteration from ``d0`` to a local minimum of h on the sphere.
 
-    L1 and LINF run compiled (:mod:`graspplan.quality.compiled`: barrier-method steps to a
+    L1 and LINF run compiled (:mod:`graspplan.quality.epsilon.kernels`: barrier-method steps to a
     relative gap of ``COMPILED_GAP``, then, with ``polish``, :func:`_polished`); L2, and any
     compiled solve that fails, take :func:`refine_reference`. Without ``polish`` the returned
     force is only the last step's approximate dual (enough to compare seeds in a race).
@@ -299,7 +300,7 @@ def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, polish
 
 def _values(support: SupportFunction, directions: np.ndarray) -> np.ndarray:
     if _compiled(support):
-        return compiled.support_values(support.a, support.M, np.ascontiguousarray(directions), kernel_data(support).budget)
+        return kernels.support_values(support.a, support.M, np.ascontiguousarray(directions), kernel_data(support).budget)
     return support.values(directions)
 
 
@@ -337,7 +338,7 @@ def worst_direction(
     neither is a global guarantee (on 160 random grasps of 3 to 12 contacts 4 searches ended in a
     local minimum above the global one, 6 without the apex seeds), which is why reported values
     carry the certified bracket, whose search from the inner polytope's nearest facets
-    (:func:`graspplan.quality.hull.bracket`) found every missed minimum there.
+    (:func:`graspplan.quality.epsilon.bracket.bracket`) found every missed minimum there.
 
     Parameters
     ----------
@@ -404,7 +405,7 @@ _PLANE_RADIUS = 10.0  # |y| <= 10 on the plane d . y = 1: inactive near a minimi
 class PlaneData:
     """Dense conic data of the tangent-plane program (row 0, the plane's normal, set per step).
 
-    ``min q.z  s.t.  A z + s = b,  s in K`` with K listed by ``kinds`` (compiled.ZERO, NONNEG,
+    ``min q.z  s.t.  A z + s = b,  s in K`` with K listed by ``kinds`` (ZERO, NONNEG,
     SOC) and ``sizes``; ``blocks`` holds each contact's first row (L1/LINF) or the norm cone's
     (L2).
     """
@@ -449,29 +450,29 @@ def plane_data(support: SupportFunction) -> PlaneData:
         q[6:] = 1.0
     head = np.zeros((1, nz))
     head[0, :6] = 1.0  # placeholder for d
-    add(head, compiled.ZERO)
+    add(head, ZERO)
     region = np.zeros((7, nz))  # |y| <= radius: keeps the problem bounded outside force closure
     region[1:, :6] = -np.eye(6)
-    add(region, compiled.SOC)
+    add(region, SOC)
     if support.budget is Budget.L2:
         block = np.zeros((1 + n, nz))
         block[0, -1] = -1.0
         block[1:, :6] = -support.G.T
         block[1:, 6 : 6 + n] = np.eye(n)
         blocks.append(count[0])
-        add(block, compiled.SOC)
+        add(block, SOC)
         nu = -contacts.normals
         for i, model in enumerate(contacts.models):
             j = 6 + contacts.offsets[i]
             if model is ContactModel.FPC:
                 block = np.zeros((1, nz))
                 block[0, j] = 1.0
-                add(block, compiled.NONNEG)
+                add(block, NONNEG)
                 continue
             block = np.zeros((1 + len(support.B[i]), nz))
             block[0, j : j + 3] = nu[i]  # cone value -nu . v_f
             block[1:, j : j + model.size] = -support.B[i]  # dual norm of v's tangential part
-            add(block, compiled.SOC)
+            add(block, SOC)
     else:
         for i in range(k):
             m = len(support.B[i])
@@ -480,10 +481,10 @@ def plane_data(support: SupportFunction) -> PlaneData:
             block[0, 6 + (i if ts > 1 else 0)] = -1.0
             block[1:, :6] = -support.M[i, :m]
             blocks.append(count[0])
-            add(block, compiled.SOC if m else compiled.NONNEG)
+            add(block, SOC if m else NONNEG)
         block = np.zeros((ts, nz))
         block[:, 6:] = -np.eye(ts)
-        add(block, compiled.NONNEG)
+        add(block, NONNEG)
     b = np.zeros(count[0])
     b[0] = 1.0
     b[1] = _PLANE_RADIUS

@@ -2,8 +2,8 @@
 
 ``r_U = min_{|d| = 1} h_U(d)`` is the radius of the largest ball about the origin inside
 ``K_U = G(FC ∩ U)`` (torques divided by the torque scale, about the centre of mass); see
-:mod:`graspplan.quality.support` for the closed-form support functions and
-:mod:`graspplan.quality.worst_direction` for the minimisation over directions.
+:mod:`graspplan.quality.epsilon.support_function` for the closed-form support functions and
+:mod:`graspplan.quality.epsilon.worst_direction` for the minimisation over directions.
 
 * ``epsilon_l1``, ``epsilon_l2``, ``epsilon_linf``: r for the three budgets (maximise).
 * ``max_transfer`` (g1, Problem 1): ``r_L2^2`` (maximise). The ratio in (15) is homogeneous of
@@ -23,11 +23,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contacts import ContactModel, ContactSet, grasp_map, grasp_map_adjoint
-from ..vectors import cross
-from .base import Evaluation, QualityFunction, Sense, register
-from .hull import bracket
-from .support import Budget, SupportFunction
+from ...contacts import ContactModel, ContactSet, grasp_map, grasp_map_adjoint
+from ...vectors import cross
+from ..base import Evaluation, QualityFunction, Sense, register
+from .bracket import bracket
+from .support_function import Budget, SupportFunction
 from .worst_direction import worst_direction
 
 WARM_RADIUS = 0.05  # warm start from the last d* when no contact moved more than 5 % of the size
