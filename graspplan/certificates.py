@@ -23,7 +23,7 @@ from .contacts import ContactSet, grasp_map
 from .errors import SolverError
 from .quality.margin import MarginSolution, MarginStatus, solve_margin
 from .tolerances import DEFAULT, Tolerances
-from .verify import negative_numbers, positive_numbers
+from .certificate_numbers import negative_numbers, positive_numbers
 
 
 def _per_contact(contacts: ContactSet, x: np.ndarray) -> list:

@@ -26,7 +26,7 @@ from .result import contact_records, job_and_frame, result_document
 from .spec import Job
 from .surfaces.build import surface_deviation, tolerance_size
 from .tolerances import DEFAULT, Tolerances
-from .verify import MAX_CONTACTS
+from .limits import MAX_CONTACTS
 
 #: keys a contact entry may carry (those of a result file's contacts are read past)
 _CONTACT_KEYS = {"point", "normal", "coords", "model", "mu", "torsion_mu", "role"}

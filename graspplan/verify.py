@@ -19,181 +19,42 @@ Negative certificate (``kind: not_force_closure``), a unit wrench direction d:
   ``G_i^T d`` lies in the polar cone of every FC_i (``polar_margin >= -tol``): ``d^T G x <= 0`` for
   every admissible contact force x, so no grasp force produces a wrench along d and the external
   wrench ``-d`` cannot be resisted; or (``source: rank_deficiency``) ``|G^T d| <= rank * sigma_max``.
+
+The numbers of steps 1-3 and of the negative certificate are computed in
+:mod:`graspplan.certificate_numbers`; reading a result file and rebuilding each grasp's contacts is
+:mod:`graspplan.result_reading`. This module compares, reports and checks the contacts' places.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .checks import ValueCheckError, check_number, check_vector
-from .cones import (
-    components,
-    cone_value,
-    inscribed_radius,
-    polar_margin,
-    project,
-    slice_support,
+from .certificate_numbers import (
+    EPSILONS,
+    epsilon_upper_estimates,
+    negative_numbers,
+    positive_numbers,
+    singular_values,
 )
-from .contacts import ContactModel, ContactSet, cone_axis, grasp_map
+from .contacts import ContactSet, grasp_map
 from .errors import SurfaceError
 from .quality import (  # closed forms only: the registry would load every solver
     classical,
     positioning,
     simplified,
 )
+from .certificate_numbers import cone_lipschitz  # noqa: F401  (public here too, as before the split)
+from .result_reading import CheckFailure, ResultFormatError, _contacts_of, _number, _vector
+from .result_reading import load_result  # noqa: F401  (public: the CLI reads results through verify)
 from .surfaces.build import surface_deviation, tolerance_size
-from .limits import MAX_CONTACTS
 from .tolerances import DEFAULT, Tolerances
-
-EPSILONS = ("epsilon_l1", "epsilon_l2", "epsilon_linf")
 #: relative agreement required between stored and recomputed numbers: result files keep 12
 #: significant digits, and recomputing from rounded points and forces moves the last few
 _MATCH = 1e-7
-
-
-def cone_lipschitz(contacts: ContactSet) -> np.ndarray:
-    """Lipschitz constant of ``cone_value`` (``s - N``) per contact, in the Euclidean norm."""
-    out = np.ones(contacts.count)
-    for i, model in enumerate(contacts.models):
-        if model is ContactModel.PCWF:
-            out[i] = math.sqrt(1.0 + 1.0 / contacts.mu[i] ** 2)
-        elif model is ContactModel.SFCE:
-            m = min(contacts.mu[i], contacts.torsion_mu[i])
-            out[i] = math.sqrt(1.0 + 1.0 / m**2)
-    return out
-
-
-def singular_values(G: np.ndarray) -> np.ndarray:
-    """Singular values of G, six of them (zeros appended when G has fewer than six columns)."""
-    values = np.linalg.svd(G, compute_uv=False)
-    return np.concatenate([values, np.zeros(6 - len(values))])
-
-
-def positive_numbers(contacts: ContactSet, x: np.ndarray, tolerances: Tolerances = DEFAULT) -> dict:
-    """The numbers a positive certificate with internal force x implies (steps 1-3 above).
-
-    Returns a JSON-ready dict: ``inscribed_radius`` (k,), ``residual``, ``sigma_min``,
-    ``sigma_max``, ``delta``, ``margin`` (``min_i (s_i - N_i) / xi^T x``, the margin of x),
-    ``margin_lower`` (the margin certified for the exact internal force x'),
-    ``epsilon_lower_bounds`` {epsilon_l1, epsilon_l2, epsilon_linf} (0 where nothing is implied),
-    ``holds`` (bool) and ``failure`` (why not).
-    """
-    G = grasp_map(contacts)
-    xi = cone_axis(contacts)
-    offsets = contacts.offsets
-    singular = singular_values(G)
-    sigma, sigma_max = float(singular[-1]), float(singular[0])
-    residual = float(np.linalg.norm(G @ x))
-    radius = inscribed_radius(contacts, x)
-    numbers = {
-        "inscribed_radius": radius.tolist(),
-        "residual": residual,
-        "sigma_min": sigma,
-        "sigma_max": sigma_max,
-        "margin": float(np.min(cone_value(contacts, x)) / (xi @ x)) if xi @ x > 0 else -math.inf,
-        "holds": False,
-        "failure": "",
-    }
-    bounds = {name: 0.0 for name in EPSILONS}
-    numbers["epsilon_lower_bounds"] = bounds
-    if not sigma > tolerances.rank * sigma_max:
-        numbers["failure"] = f"G is rank deficient (sigma_min = {sigma:.3g})"
-        return numbers
-    delta = residual / sigma
-    numbers["delta"] = delta
-    shrunk = radius - delta
-    if not np.all(shrunk > 0):
-        i = int(np.argmin(shrunk))
-        numbers["failure"] = (
-            f"contact {i}: the internal force is not strictly inside its cone "
-            f"(radius {radius[i]:.6g} - residual bound {delta:.3g} <= 0)"
-        )
-        return numbers
-    pinv = np.linalg.pinv(G)  # (n, 6)
-    block_norms = np.array(
-        [np.linalg.norm(pinv[offsets[i] : offsets[i + 1]], 2) for i in range(contacts.count)]
-    )
-    kappa = float(np.max(block_norms / shrunk))
-    s = components(contacts, x)[0]
-    total = float(xi @ x)
-    bounds["epsilon_l1"] = 1.0 / (float(np.linalg.norm(pinv.T @ xi)) + kappa * (total + np.linalg.norm(xi) * delta))
-    per_contact = [
-        float(np.linalg.norm(pinv[offsets[i] : offsets[i + 1]].T @ xi[offsets[i] : offsets[i + 1]])) + kappa * (s[i] + delta)
-        for i in range(contacts.count)
-    ]
-    bounds["epsilon_linf"] = 1.0 / max(per_contact)
-    bounds["epsilon_l2"] = 1.0 / (1.0 / sigma + kappa * (float(np.linalg.norm(x)) + delta))
-    worst = np.min(cone_value(contacts, x) - cone_lipschitz(contacts) * delta)
-    numbers["margin_lower"] = float(worst / (total + np.linalg.norm(xi) * delta))
-    numbers["kappa"] = kappa
-    numbers["holds"] = True
-    return numbers
-
-
-def negative_numbers(contacts: ContactSet, d: np.ndarray, source: str, tolerances: Tolerances = DEFAULT) -> dict:
-    """The checks of a negative certificate with wrench direction d: ``polar_margin`` (k,) of
-    ``G^T d``, ``holds`` and ``failure``."""
-    G = grasp_map(contacts)
-    singular = singular_values(G)
-    c = G.T @ d
-    margins = polar_margin(contacts, c)
-    numbers = {
-        "polar_margin": margins.tolist(),
-        "sigma_min": float(singular[-1]),
-        "sigma_max": float(singular[0]),
-        "holds": False,
-        "failure": "",
-    }
-    length = float(np.linalg.norm(d))
-    if abs(length - 1.0) > 1e-9:
-        numbers["failure"] = f"the direction is not a unit vector (|d| = {length:.12g})"
-        return numbers
-    if source == "rank_deficiency":
-        size = float(np.linalg.norm(c))
-        if size > 10 * tolerances.rank * singular[0]:
-            numbers["failure"] = f"|G^T d| = {size:.3g} is not zero: d is not a null vector of G^T"
-            return numbers
-    offsets = contacts.offsets
-    for i in range(contacts.count):
-        slack = tolerances.certificate * (1.0 + np.linalg.norm(c[offsets[i] : offsets[i + 1]]))
-        if margins[i] < -slack:
-            numbers["failure"] = (
-                f"contact {i}: G_i^T d is not in the polar cone (polar margin {margins[i]:.6g} < -{slack:.3g})"
-            )
-            return numbers
-    numbers["holds"] = True
-    return numbers
-
-
-def epsilon_upper_estimates(contacts: ContactSet, samples: int = 64) -> dict:
-    """Upper bounds on the three epsilons: ``epsilon = min_{|d| = 1} h(d) <= h(d)`` for any unit
-    wrench direction d, with the support functions in closed form (MATH.md section 4):
-    ``h_l1 = max_i S_i(G^T d)``, ``h_linf = sum_i S_i(G^T d)`` (S_i the support of contact i's
-    unit-normal-force slice) and ``h_l2 = |Proj_FC(G^T d)|``. The directions are the 12 signed
-    axes and ``samples`` fixed pseudo-random ones (seed 0), so the numbers are reproducible.
-    """
-    G = grasp_map(contacts)
-    rng = np.random.default_rng(0)
-    directions = np.concatenate([np.eye(6), -np.eye(6), rng.normal(size=(samples, 6))])
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    best = {name: math.inf for name in EPSILONS}
-    with np.errstate(all="ignore"):  # the elliptic projection's bisection may touch its pole
-        for d in directions:
-            c = G.T @ d
-            support = slice_support(contacts, c)[0]
-            for name, value in (
-                ("epsilon_l1", np.max(support)),
-                ("epsilon_linf", np.sum(support)),
-                ("epsilon_l2", np.linalg.norm(project(contacts, c))),
-            ):
-                if np.isfinite(value):
-                    best[name] = min(best[name], float(value))
-    return best
 
 
 # -- reading a result file ---------------------------------------------------------------------
@@ -247,109 +108,6 @@ class Report:
     def skip(self, what: str) -> None:
         if what not in self.not_checked:
             self.not_checked.append(what)
-
-
-class ResultFormatError(ValueError):
-    """The file is not a readable result (exit code 2 in the CLI)."""
-
-
-class CheckFailure(Exception):
-    """A check failed while reading a grasp (a non-unit normal, a NaN, for example)."""
-
-
-def _number(value, key: str, **kwargs) -> float:
-    try:
-        return check_number(value, key, **kwargs)
-    except ValueCheckError as error:
-        raise CheckFailure(str(error)) from None
-
-
-def _vector(value, length: int, key: str) -> np.ndarray:
-    try:
-        return check_vector(value, length, key)
-    except ValueCheckError as error:
-        raise CheckFailure(str(error)) from None
-
-
-def load_result(path) -> dict:
-    """Read a result JSON file; unreadable input raises :class:`ResultFormatError`."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ResultFormatError(f"{path}: file not found") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ResultFormatError(f"{path}: cannot read: {error}") from None
-    except json.JSONDecodeError as error:
-        raise ResultFormatError(f"{path}: not valid JSON (line {error.lineno})") from None
-    except RecursionError:
-        raise ResultFormatError(f"{path}: nested too deeply to be a result") from None
-    if not isinstance(data, dict) or not isinstance(data.get("grasps"), list):
-        raise ResultFormatError(f"{path}: grasps: a result needs a list of grasps")
-    return data
-
-
-def _entries(grasp: dict, where: str) -> list:
-    entries = grasp.get("contacts")
-    if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
-        raise ResultFormatError(f"{where}.contacts: a non-empty list of contact objects is needed")
-    if len(entries) > MAX_CONTACTS:
-        raise ResultFormatError(f"{where}.contacts: {len(entries)} contacts, more than the limit of {MAX_CONTACTS}")
-    return entries
-
-
-def _friction(entry: dict, job_contacts: dict, name: str, key: str) -> float:
-    value = _number(entry.get(name, job_contacts.get(name)), f"{key}.{name}", positive=True)
-    stated = job_contacts.get(name)
-    if name in entry and entry.get("model", job_contacts.get("model")) == job_contacts.get("model") and stated is not None:
-        stated = _number(stated, f"job.contacts.{name}", positive=True)
-        if not math.isclose(value, stated, rel_tol=1e-9):
-            raise CheckFailure(f"{key}.{name} = {value!r} differs from the job's contacts.{name} = {stated!r}")
-    return value
-
-
-def _contacts_of(grasp: dict, job: dict, frame: dict, certificate: dict, where: str) -> ContactSet:
-    """The grasp's contact set (points about the centre of mass); a bad number is a CheckFailure."""
-    entries = _entries(grasp, where)
-    job_contacts = job.get("contacts") if isinstance(job.get("contacts"), dict) else {}
-    center = _vector(frame.get("center_of_mass", [0.0, 0.0, 0.0]), 3, "frame.center_of_mass")
-    points, normals, models, mu, torsion = [], [], [], [], []
-    for i, entry in enumerate(entries):
-        key = f"contacts[{i}]"
-        for name in ("point", "normal"):
-            if name not in entry:
-                raise CheckFailure(f"{key}.{name}: missing (every contact needs point and normal)")
-        points.append(_vector(entry["point"], 3, f"{key}.point"))
-        normals.append(_vector(entry["normal"], 3, f"{key}.normal"))
-        name = entry.get("model", job_contacts.get("model"))
-        try:
-            model = ContactModel(name)
-        except (TypeError, ValueError):
-            raise CheckFailure(f"{key}.model: unknown contact model {name!r} (one of fpc, pcwf, sfce)") from None
-        models.append(model)
-        mu.append(0.0 if model is ContactModel.FPC else _friction(entry, job_contacts, "mu", key))
-        torsion.append(_friction(entry, job_contacts, "torsion_mu", key) if model is ContactModel.SFCE else 0.0)
-    scale = None
-    if "torque_scale" in certificate:
-        scale = _number(certificate["torque_scale"], "certificate.torque_scale", positive=True)
-    for recorded, key in ((frame.get("torque_scale"), "frame.torque_scale"), (job.get("torque_scale"), "job.torque_scale")):
-        if recorded is None or recorded == "auto":
-            continue
-        recorded = _number(recorded, key, positive=True)
-        if scale is not None and not math.isclose(scale, recorded, rel_tol=1e-9):
-            raise CheckFailure(f"certificate.torque_scale = {scale!r} differs from {key} = {recorded!r}")
-        scale = recorded
-    if scale is None:
-        raise CheckFailure("certificate.torque_scale: missing (and the result records no torque scale)")
-    normals = np.asarray(normals, dtype=float)
-    lengths = np.linalg.norm(normals, axis=1)
-    if np.any(np.abs(lengths - 1.0) > 1e-9):
-        i = int(np.argmax(np.abs(lengths - 1.0)))
-        raise CheckFailure(f"contacts[{i}].normal is not a unit vector (|n| = {lengths[i]:.12g})")
-    try:
-        return ContactSet(np.asarray(points) - center, normals, tuple(models), mu, torsion, scale)
-    except ValueError as error:
-        raise CheckFailure(f"contacts: {error}") from None
 
 
 def _close(a, b) -> bool:
