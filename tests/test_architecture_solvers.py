@@ -1,0 +1,152 @@
+"""The shape of the house, solver side (issue 14): one module talks to Clarabel, through one status
+map; modules stay small."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import clarabel
+import numpy as np
+import pytest
+
+from graspplan.errors import SolverError
+from graspplan.solvers import clarabel_adapter
+from graspplan.solvers.clarabel_adapter import STATUS_MAP, ConicSolution, SolveStatus
+from graspplan.solvers.conic_form import NONNEG, ZERO
+
+ROOT = Path(__file__).resolve().parents[1]
+#: the package's sources (``graspplan.cli`` lives in ``cli/``)
+SOURCES = sorted((ROOT / "graspplan").rglob("*.py")) + sorted((ROOT / "cli").rglob("*.py"))
+MAX_LINES = 600
+
+
+def _imports(path: Path) -> set[str]:
+    """Top-level names of every module ``path`` imports, at module level or inside functions."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name.split(".")[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def _name(path: Path) -> str:
+    return path.relative_to(ROOT).as_posix()
+
+
+def test_the_sources_are_found():
+    assert len(SOURCES) > 50 and ROOT / "graspplan" / "solvers" / "clarabel_adapter.py" in SOURCES
+
+
+def test_exactly_one_module_imports_clarabel():
+    importers = [_name(path) for path in SOURCES if "clarabel" in _imports(path)]
+    assert importers == ["graspplan/solvers/clarabel_adapter.py"]
+
+
+def test_the_import_check_sees_function_level_imports(tmp_path):
+    probe = tmp_path / "probe.py"
+    probe.write_text("def f():\n    import clarabel\n\n\ndef g():\n    from clarabel import DefaultSolver\n")
+    assert "clarabel" in _imports(probe)
+
+
+def test_no_module_exceeds_600_lines():
+    long = {_name(path): n for path in SOURCES if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
+    assert long == {}
+
+
+def _clarabel_statuses() -> list[str]:
+    members = [name for name in dir(clarabel.SolverStatus) if not name.startswith("_")]
+    statuses = [str(getattr(clarabel.SolverStatus, name)) for name in members]
+    assert "Solved" in statuses and "AlmostSolved" in statuses  # the enumeration was read
+    return statuses
+
+
+def test_the_status_map_covers_every_clarabel_status():
+    statuses = _clarabel_statuses()
+    assert sorted(set(statuses) - set(STATUS_MAP)) == []
+    assert all(isinstance(STATUS_MAP[status], SolveStatus) for status in statuses)
+
+
+@pytest.mark.parametrize(
+    ("status", "ours"),
+    [
+        ("Solved", SolveStatus.OPTIMAL),
+        ("AlmostSolved", SolveStatus.OPTIMAL_INACCURATE),
+        ("MaxIterations", SolveStatus.USER_LIMIT),
+        ("MaxTime", SolveStatus.USER_LIMIT),
+        ("PrimalInfeasible", SolveStatus.INFEASIBLE),
+        ("AlmostPrimalInfeasible", SolveStatus.INFEASIBLE_INACCURATE),
+        ("DualInfeasible", SolveStatus.UNBOUNDED),
+        ("AlmostDualInfeasible", SolveStatus.UNBOUNDED_INACCURATE),
+        ("NumericalError", SolveStatus.SOLVER_ERROR),
+        ("InsufficientProgress", SolveStatus.SOLVER_ERROR),
+    ],
+)
+def test_the_status_map_follows_cvxpy(status, ours):
+    assert clarabel_adapter.status_of(status) is ours
+    assert clarabel_adapter.status_of(getattr(clarabel.SolverStatus, status)) is ours
+
+
+def test_an_unknown_status_is_a_solver_error():
+    assert clarabel_adapter.status_of("SomethingNew") is SolveStatus.SOLVER_ERROR
+
+
+def _solution(status: str) -> ConicSolution:
+    return ConicSolution(clarabel_adapter.status_of(status), status, np.zeros(1), np.zeros(1), 3)
+
+
+def test_almost_solved_is_refused_in_strict_mode_only():
+    almost = _solution("AlmostSolved")
+    assert almost.accepted(strict=False) and not almost.accepted(strict=True)
+    assert almost.require("probe") is almost
+    with pytest.raises(SolverError, match="probe: Clarabel stopped with status AlmostSolved"):
+        almost.require("probe", strict=True)
+    solved = _solution("Solved")
+    assert solved.accepted(strict=True) and solved.require("probe", strict=True) is solved
+
+
+@pytest.mark.parametrize("status", [s for s in STATUS_MAP if STATUS_MAP[s] not in (SolveStatus.OPTIMAL, SolveStatus.OPTIMAL_INACCURATE)])
+def test_every_other_status_is_a_solver_error_never_a_value(status):
+    solution = _solution(status)
+    assert not solution.accepted(strict=False) and not solution.accepted(strict=True)
+    with pytest.raises(SolverError, match=f"Clarabel stopped with status {status}"):
+        solution.require("probe")
+
+
+def test_almost_infeasible_counts_as_infeasible_outside_strict_mode_only():
+    almost = _solution("AlmostPrimalInfeasible")
+    assert almost.infeasible(strict=False) and not almost.infeasible(strict=True)
+    assert _solution("PrimalInfeasible").infeasible(strict=True)
+
+
+def test_a_small_program_is_solved_and_an_infeasible_one_reported():
+    # min x  s.t.  x >= 1, written A x + s = b, s >= 0 with A = -1, b = -1
+    solved = clarabel_adapter.solve(np.array([1.0]), np.array([[-1.0]]), np.array([-1.0]), [NONNEG], [1])
+    assert solved.status is SolveStatus.OPTIMAL and solved.x[0] == pytest.approx(1.0, abs=1e-7)
+    # x = 1 and x = 2
+    infeasible = clarabel_adapter.solve(np.zeros(1), np.array([[1.0], [1.0]]), np.array([1.0, 2.0]), [ZERO], [2])
+    assert infeasible.infeasible() and not infeasible.accepted()
+    with pytest.raises(SolverError):
+        infeasible.require("probe")
+
+
+def test_matrices_reach_clarabel_as_csc_whatever_their_format():
+    import scipy.sparse as sparse
+
+    dense = np.array([[1.0, 0.0, 2.0], [0.0, 3.0, 0.0]])
+    for given in (dense, sparse.csr_matrix(dense), sparse.coo_matrix(dense), sparse.csc_matrix(dense)):
+        matrix = clarabel_adapter.csc(given)
+        assert matrix.format == "csc" and matrix.has_sorted_indices
+        assert np.array_equal(matrix.toarray(), dense)
+    # a CSR matrix given to the adapter is solved, not a panic in Clarabel's core
+    A = sparse.csr_matrix(np.array([[-1.0]]))
+    assert clarabel_adapter.solve(np.array([1.0]), A, np.array([-1.0]), [NONNEG], [1]).accepted(strict=True)
+
+
+def test_bad_cone_data_is_refused_before_the_solver():
+    with pytest.raises(ValueError, match="cones have 2 rows, b has 1"):
+        clarabel_adapter.ConicProblem(np.zeros(1), np.ones((1, 1)), np.ones(1), [NONNEG], [2])
+    with pytest.raises(ValueError, match="unknown cone kind 7"):
+        clarabel_adapter.cones([7], [1])
