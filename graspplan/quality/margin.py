@@ -46,8 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..contacts import ContactModel, ContactSet, cone_axis, grasp_map, grasp_map_adjoint
-from ..solvers import clarabel_adapter
-from ..solvers.clarabel_adapter import SolveStatus
+from ..solvers.clarabel_adapter import SolveStatus, solve as solve_conic
 from ..solvers.conic_form import NONNEG, SOC, ZERO
 from ..tolerances import DEFAULT, Tolerances
 from ..vectors import cross
@@ -241,7 +240,7 @@ def solve_margin(contacts: ContactSet, tolerances: Tolerances = DEFAULT, floor: 
         sizes.append(2 * k)
         q[n + 1 :] = floor.weight
     # tighter than Clarabel's defaults (1e-8): the envelope gradient inherits the solver's accuracy
-    solution = clarabel_adapter.solve(q, A, b, kinds, sizes, tolerance=1e-10)
+    solution = solve_conic(q, A, b, kinds, sizes, tolerance=1e-10)
     solution.require("fc_margin", tolerances.strict)
     mapped = MarginStatus.INACCURATE if solution.status is SolveStatus.OPTIMAL_INACCURATE else MarginStatus.SOLVED
     z = solution.z

@@ -36,7 +36,7 @@ import numpy as np
 
 from ...contacts import ContactModel
 from ...errors import SolverError
-from ...solvers import clarabel_adapter
+from ...solvers.clarabel_adapter import ConicProblem
 from ...solvers.conic_form import NONNEG, SOC, ZERO
 from . import kernels
 from .support_function import Budget, SupportFunction
@@ -393,7 +393,7 @@ def worst_direction(
 class _PlaneProblem:
     """Clarabel data of ``min h(y) s.t. d . y = 1`` with d in row 0 (set per step), built once."""
 
-    problem: clarabel_adapter.ConicProblem
+    problem: ConicProblem
     positions: np.ndarray  # entries of A.data holding row 0 (the plane's normal d)
     blocks: list  # per contact: first row of its cone block
 
@@ -491,10 +491,10 @@ def plane_data(support: SupportFunction) -> PlaneData:
     return PlaneData(q, np.vstack(rows), b, np.array(kinds, dtype=np.int64), np.array(sizes, dtype=np.int64), np.array(blocks, dtype=np.int64))
 
 
-def _plane_problem(support: SupportFunction) -> clarabel_adapter.ConicProblem:
+def _plane_problem(support: SupportFunction) -> _PlaneProblem:
     """The Clarabel form of :func:`plane_data`, and the entries of ``A.data`` holding row 0."""
     data = plane_data(support)
-    problem = clarabel_adapter.ConicProblem(data.q, data.A, data.b.copy(), data.kinds, data.sizes, tolerance=1e-10)
+    problem = ConicProblem(data.q, data.A, data.b.copy(), data.kinds, data.sizes, tolerance=1e-10)
     positions = problem.A.indptr[:6].copy()
     if not np.all(problem.A.indices[positions] == 0):  # pragma: no cover - guaranteed by the dense row 0
         raise SolverError("tangent-plane problem: row 0 is not first in its columns")
