@@ -64,7 +64,7 @@ def analyse(contacts: ContactSet, names=None, brackets: str = "epsilon_l1", comp
         epsilon and g2 = 1 / epsilon_l1, one computation), or every one that offers it.
     compiled : bool
         Whether the epsilons run on the compiled kernels or on the reference path (the job's
-        choice, :func:`graspplan.quality.kernels.uses_kernels`).
+        choice, :func:`graspplan.quality.compiling.uses_kernels`).
     """
     names = applicable_metrics(contacts.models) if names is None else list(names)
     metrics, bounds, reasons = {}, {}, {}

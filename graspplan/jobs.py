@@ -149,8 +149,8 @@ COMPILE_SECONDS = {"optimize": 40, "fixture": 40, "servo": 8}
 def compile_notice(job: Job) -> str | None:
     """The one line to say before ``job`` compiles kernels that are not in numba's cache yet, or
     None when it compiles nothing (its kernels are cached, or it runs none: see
-    :mod:`graspplan.quality.kernels`). Reads the cache indexes only; compiles nothing."""
-    from .quality.kernels import COMPILING, cache_directory, kernels_cached, uses_kernels
+    :mod:`graspplan.quality.compiling`). Reads the cache indexes only; compiles nothing."""
+    from .quality.compiling import COMPILING, cache_directory, kernels_cached, uses_kernels
 
     if job.servo is not None:
         if job.servo.engine == "reference" or job.object.sphere is None:

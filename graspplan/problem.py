@@ -15,7 +15,7 @@ from . import quality as quality_registry
 from .contacts import ContactModel, ContactSet
 from .errors import SpecError
 from .quality.base import Evaluation, QualityFunction
-from .quality.kernels import uses_kernels
+from .quality.compiling import uses_kernels
 from .spec import Job
 from .surfaces import Surface, SurfaceSample, riemannian_gradient
 from .surfaces.build import build_surface
@@ -70,7 +70,7 @@ class Problem:
         self.quality = quality
         self.template = template
         #: whether the job runs the compiled kernels (its search and its reported metrics alike;
-        #: :func:`graspplan.quality.kernels.uses_kernels`)
+        #: :func:`graspplan.quality.compiling.uses_kernels`)
         self.compiled = compiled
 
     def contacts(self, sample: SurfaceSample) -> ContactSet:

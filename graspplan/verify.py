@@ -329,6 +329,8 @@ def _check_bounds(contacts: ContactSet, grasp: dict, values: dict, positive: dic
             lower, upper = (_number(v, f"{key}[{i}]") for i, v in enumerate(interval))
         if not lower <= upper + 1e-12 * max(1.0, abs(upper)):
             return f"{key} = [{lower!r}, {upper!r}] is not an interval (lower end above the upper)"
+        if lower < 0.0:  # the epsilons, g1 and g2 are never below 0
+            return f"{key}: lower end {lower!r} is negative (the metric is never below 0)"
         value = values.get(name)
         slack = 1e-9 * max(abs(lower), abs(upper)) + 1e-15
         if value is not None and not lower - slack <= value <= upper + slack:

@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from graspplan.cli.main import app
 from graspplan.jobs import compile_notice
-from graspplan.quality.kernels import uses_kernels
+from graspplan.quality.compiling import uses_kernels
 from graspplan.spec import load_job
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -24,7 +24,7 @@ PACKAGE = ROOT / "graspplan"
 PROBE = """
 import json, sys
 import numpy as np
-from graspplan.quality import kernels
+from graspplan.quality import compiling as kernels
 from graspplan.quality.epsilon import kernels as compiled
 a = np.ascontiguousarray(np.eye(6)[:3])
 M = np.zeros((3, 3, 6))
@@ -57,7 +57,7 @@ def test_the_main_job_compiles_nothing_and_says_nothing():
 def test_a_cold_cache_is_announced_once_on_stderr(tmp_path, monkeypatch):
     """A g2 job whose kernels are not cached says so in one line on stderr, before any work (the
     notice reads the cache's indexes; here they are made to look empty)."""
-    monkeypatch.setattr("graspplan.quality.kernels.kernels_cached", lambda *args, **kwargs: False)
+    monkeypatch.setattr("graspplan.quality.compiling.kernels_cached", lambda *args, **kwargs: False)
     job = ROOT / "configs" / "example2_max_normal_force.yaml"
     assert compile_notice(load_job(job)).startswith("compiling kernels, one time (about ")
     contacts = tmp_path / "contacts.json"
@@ -100,7 +100,7 @@ def test_kernels_cache_in_the_user_cache_folder_when_the_package_is_not_writable
 
 @pytest.mark.parametrize("quality, notices", [("epsilon_l1", 1), ("simplified_analytic_center", 0)])
 def test_batch_announces_a_cold_compile_once_and_only_for_jobs_that_compile(tmp_path, monkeypatch, quality, notices):
-    monkeypatch.setattr("graspplan.quality.kernels.kernels_cached", lambda *args, **kwargs: False)
+    monkeypatch.setattr("graspplan.quality.compiling.kernels_cached", lambda *args, **kwargs: False)
     for name in ("a", "b"):
         (tmp_path / f"{name}.yaml").write_text(
             "object: {sphere: {radius: 1.0}}\n"

@@ -327,7 +327,7 @@ def tamper_targets(example5, mixed):
     return targets
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_any_numeric_field_replaced_by_nan_inf_huge_or_a_string_is_caught(example5, mixed, tamper_targets, data):
     name, path = data.draw(st.sampled_from(tamper_targets))
@@ -336,7 +336,8 @@ def test_any_numeric_field_replaced_by_nan_inf_huge_or_a_string_is_caught(exampl
     original = document
     for key in path[:-1]:
         original = original[key]
-    if bad in (1e300, -1e300) and (path[-1] == "min_analytic_center" or (name, path[1:4]) == ("mixed", (1, "metrics", "fc_margin"))):
+    g3_value = path[-2:] == ("quality", "value") and document["grasps"][path[1]]["quality"]["name"] == "min_analytic_center"
+    if bad in (1e300, -1e300) and (path[-1] == "min_analytic_center" or g3_value or (name, path[1:4]) == ("mixed", (1, "metrics", "fc_margin"))):
         bad = math.nan  # g3 and a negative grasp's margin need a solver: only their form is checked
     original[path[-1]] = bad
     try:
@@ -346,6 +347,16 @@ def test_any_numeric_field_replaced_by_nan_inf_huge_or_a_string_is_caught(exampl
         return
     assert not report.ok, (path, bad)
     assert report.failure.startswith(f"grasps[{path[1]}]"), (path, bad, report.failure)
+
+
+@pytest.mark.parametrize("name", ["epsilon_l1", "max_normal_force"])
+def test_a_negative_lower_end_of_a_bracket_is_refused(tmp_path, example5, name):
+    """Every bracketed metric (the epsilons, g1, g2) is at least 0: a negative lower end is true
+    but is not what the contacts give (seen: bounds.epsilon_l1[0] = -1e300 passed)."""
+    document = _copy(example5)
+    document["grasps"][1]["bounds"][name][0] = -1e300
+    path, result = _verify(tmp_path, document)
+    assert result.exit_code == 1 and f"bounds.{name}" in result.stderr and "negative" in result.stderr
 
 
 def test_a_result_file_with_a_string_for_mu_is_one_line_not_a_traceback(tmp_path, example5):

@@ -79,7 +79,7 @@ class Epsilon(QualityFunction):
     sense = Sense.MAXIMISE
     needs_force_closure = True
 
-    #: takes ``compiled`` (the kernels or the reference path, :mod:`graspplan.quality.kernels`)
+    #: takes ``compiled`` (the kernels or the reference path, :mod:`graspplan.quality.compiling`)
     kernels = True
 
     def __init__(self, bounds: bool = False, tolerance: float = 1e-6, warm_start: bool = True, compiled: bool = True):

@@ -50,7 +50,7 @@ class SupportFunction:
     compiled : bool
         Whether its searches and L2 values may run on the compiled kernels
         (:mod:`graspplan.quality.epsilon.kernels`); False keeps them on the numpy and Clarabel reference
-        path, which needs no compiling (see :func:`graspplan.quality.kernels.uses_kernels`).
+        path, which needs no compiling (see :func:`graspplan.quality.compiling.uses_kernels`).
     """
 
     def __init__(self, contacts: ContactSet, budget: Budget, compiled: bool = True):
