@@ -111,13 +111,13 @@ def _where(i: Import) -> str:
     return f"{MODULES[i.source].relative_to(ROOT)}:{i.line} imports {i.target}"
 
 
-def module_graph() -> dict[str, set[str]]:
-    """Module-level imports among graspplan modules. Importing ``a.b.c`` runs ``a.b``'s
-    ``__init__`` too, so a target's packages are edges as well, except the importer's own
-    packages (already being imported when it runs)."""
+def module_graph(function_level: bool = False) -> dict[str, set[str]]:
+    """Module-level imports among graspplan modules (with ``function_level``, those inside
+    functions too). Importing ``a.b.c`` runs ``a.b``'s ``__init__`` too, so a target's packages
+    are edges as well, except the importer's own packages (already being imported when it runs)."""
     graph: dict[str, set[str]] = {name: set() for name in MODULES}
     for i in IMPORTS:
-        if not i.module_level or i.target not in MODULES:
+        if not (i.module_level or function_level) or i.target not in MODULES:
             continue
         parts = i.target.split(".")
         for k in range(1, len(parts) + 1):
@@ -202,6 +202,13 @@ def test_no_import_cycle_at_module_level():
     cycles = {frozenset(c) for c in strongly_connected_components(module_graph()) if len(c) > 1}
     unknown = cycles - KNOWN_CYCLES
     assert not unknown, "import cycles: " + "; ".join(" <-> ".join(sorted(c)) for c in unknown)
+
+
+def test_no_import_cycle_even_through_imports_inside_functions():
+    """A function-level import that runs back up (fixture code calling into the search that calls
+    fixture code) is a cycle too: there is none."""
+    cycles = [sorted(c) for c in strongly_connected_components(module_graph(function_level=True)) if len(c) > 1]
+    assert not cycles, "import cycles through function-level imports: " + "; ".join(" <-> ".join(c) for c in cycles)
 
 
 def _reached(module: str, graph: dict[str, set[str]]) -> set[str]:
