@@ -143,7 +143,7 @@ def runner_for(kind: str, file: str) -> Runner:
 
 #: seconds a cold compile of each kind's kernels takes on an idle 2-core machine
 #: (``benchmarks/bench_first_run.py`` measures them)
-COMPILE_SECONDS = {"optimize": 40, "fixture": 40, "servo": 8}
+COMPILE_SECONDS = {"optimize": 45, "fixture": 45, "servo": 10}
 
 
 def compile_notice(job: Job) -> str | None:

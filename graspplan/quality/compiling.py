@@ -4,7 +4,7 @@ The worst-direction search of the L1 and LINF epsilons (and the L2 support value
 implementations that the tests hold together: the numba kernels of
 :mod:`graspplan.quality.epsilon.kernels` (with the conic solver of
 :mod:`graspplan.solvers.conic_kernels`) and the numpy and Clarabel reference path. The kernels are
-2-3 times faster per search but take about 40 s to compile on a 2-core machine, once:
+2-3 times faster per search but take about 45 s to compile on a 2-core machine, once:
 numba caches them on disk (beside the package, in ``__pycache__``; where that folder is not
 writable, in the per-user cache directory, ``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``; or
 in ``$NUMBA_CACHE_DIR`` when that is set).
