@@ -41,7 +41,7 @@ def moreau_residuals(z, mu, mt):
 finite = st.floats(-1e3, 1e3, allow_nan=False)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=True)
 @given(finite, st.floats(0, 1e3), finite, st.sampled_from([-40, -16, -8, 0]))
 def test_projection_is_moreaus_decomposition(s0, a0, b0, exponent):
     """Including normal parts 1e-8 to 1e-40 of the rest (the regime the old search lost)."""
