@@ -50,7 +50,12 @@ def kernels_cached(module=None, names=ENTRY_POINTS) -> bool:
     """Whether the kernels ``names`` of ``module`` (default: the worst-direction kernels) load
     from numba's cache rather than compile. Cheap: it reads the cache indexes, compiles nothing."""
     if module is None:
+        from ..solvers import conic_kernels
         from .epsilon import kernels as module
+
+        # the worst-direction kernels call the conic solver, cached in its own module's folder
+        if not _dispatcher_cached(conic_kernels.conic_solve):
+            return False
     return all(_dispatcher_cached(getattr(module, name)) for name in names)
 
 
