@@ -89,7 +89,7 @@ def phase_one(problem: Problem, sample: SurfaceSample, settings: FlowSettings, r
     needed, error = needs_phase_one(problem, sample)
     if not needed:
         return None, error
-    margin = Problem(problem.surface, PhaseOneMargin(PHASE_ONE_FLOOR), problem.template, problem.compiled)
+    margin = Problem(problem.surface, PhaseOneMargin(PHASE_ONE_FLOOR), problem.template)
     return flow_into_closure(margin, sample, replace(settings, sampling=True), record)
 
 

@@ -15,7 +15,6 @@ from . import quality as quality_registry
 from .contacts import ContactModel, ContactSet
 from .errors import SpecError
 from .quality.base import Evaluation, QualityFunction
-from .quality.compiling import uses_kernels
 from .spec import Job
 from .surfaces import Surface, SurfaceSample, riemannian_gradient
 from .surfaces.build import build_surface
@@ -65,13 +64,17 @@ class Problem:
     maximise. The Riemannian gradient of the loss is a (k, 3) array of tangent vectors.
     """
 
-    def __init__(self, surface: Surface, quality: QualityFunction, template: ContactTemplate, compiled: bool = False):
+    def __init__(self, surface: Surface, quality: QualityFunction, template: ContactTemplate):
         self.surface = surface
         self.quality = quality
         self.template = template
-        #: whether the job runs the compiled kernels (its search and its reported metrics alike;
-        #: :func:`graspplan.quality.compiling.uses_kernels`)
-        self.compiled = compiled
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the job runs the compiled kernels, its search and its reported metrics alike: a
+        quality function that has them and was not asked for the reference path
+        (:func:`graspplan.quality.compiling.uses_kernels`)."""
+        return bool(self.quality.kernels and getattr(self.quality, "compiled", True))
 
     def contacts(self, sample: SurfaceSample) -> ContactSet:
         return self.template.contacts(sample.points, sample.normals, self.surface.center_of_mass)
@@ -137,5 +140,4 @@ def build_problem(job: Job, file: str = "<job>", base_dir: Path | None = None) -
     surface = build_surface(job, file, base_dir)
     check_job(job, surface, file)
     template = ContactTemplate.from_job(job, surface)
-    compiled = uses_kernels(job.quality)
-    return Problem(surface, quality_registry.get(job.quality, compiled=compiled), template, compiled)
+    return Problem(surface, quality_registry.get(job.quality), template)

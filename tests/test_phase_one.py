@@ -35,7 +35,7 @@ def plain_phase_one(problem, sample, settings, record=False):
     needed, error = needs_phase_one(problem, sample)
     if not needed:
         return None, error
-    plain = Problem(problem.surface, fc_margin, problem.template, problem.compiled)
+    plain = Problem(problem.surface, fc_margin, problem.template)
     return flow_into_closure(plain, sample, settings, record)
 
 

@@ -45,9 +45,10 @@ _CERTIFIED: dict = {}
 _CERTIFIED_SIZE = 16
 
 
-def _data_key(contacts: ContactSet, budget) -> tuple:
+def _data_key(contacts: ContactSet, budget, compiled: bool) -> tuple:
     return (
         budget,
+        compiled,  # the two paths agree to about 1e-11, not to the bit: never hand one's solve to the other
         contacts.points.tobytes(),
         contacts.normals.tobytes(),
         tuple(m.value for m in contacts.models),
@@ -140,7 +141,7 @@ class Epsilon(QualityFunction):
         functions of one budget (``epsilon_l1`` and ``max_normal_force``, ``epsilon_l2`` and
         ``max_transfer``) compute it once per reported grasp."""
         certified = self.bounds if bounds is None else bounds
-        key = _data_key(contacts, self.budget) if certified else None
+        key = _data_key(contacts, self.budget, self.compiled) if certified else None
         if key is not None and key in _CERTIFIED:
             r, support, worst, details = _CERTIFIED[key]
             return r, support, worst, dict(details)
