@@ -88,6 +88,7 @@ def contact_sample(surface, entries: list, file: str, where: str, tolerances: To
     ``coords`` must agree with the point and normal there.
     """
     points, normals = [], []
+    given = []  # (index, key) of the contacts given by point and normal: checked together below
     size = tolerance_size(surface)
     limit = tolerances.surface_distance * size
     for c, entry in enumerate(entries):
@@ -109,22 +110,7 @@ def contact_sample(surface, entries: list, file: str, where: str, tolerances: To
                 gap = float(np.linalg.norm(there.points[0] - point))
                 if not gap <= limit:
                     raise SpecError(file, f"{key}.coords", f"disagree with point: the surface point there is {gap:.6g} away (tolerance {limit:.3g})")
-            try:
-                distance, angle = surface_deviation(surface, point[None, :], normal[None, :])
-            except SurfaceError as error:
-                raise SpecError(file, f"{key}.point", f"cannot be placed on the object ({error})") from None
-            if not distance[0] <= limit:
-                raise SpecError(
-                    file, f"{key}.point",
-                    f"is {distance[0]:.6g} from the object's surface (tolerance {tolerances.surface_distance:g} x size {size:.6g};"
-                    " see --surface-tolerance)",
-                )
-            if not math.degrees(angle[0]) <= tolerances.surface_normal_degrees:
-                raise SpecError(
-                    file, f"{key}.normal",
-                    f"is {math.degrees(angle[0]):.6g} degrees from the surface normal (tolerance "
-                    f"{tolerances.surface_normal_degrees:g} degrees; see --normal-tolerance)",
-                )
+            given.append((len(points), key))
             points.append(point)
             normals.append(normal)
         elif "coords" in entry:
@@ -138,7 +124,38 @@ def contact_sample(surface, entries: list, file: str, where: str, tolerances: To
             normals.append(sample.normals[0])
         else:
             raise SpecError(file, key, "a contact needs point and normal, or coords")
-    return np.array(points), np.array(normals)
+    points, normals = np.array(points), np.array(normals)
+    if given:
+        _check_on_surface(surface, points, normals, given, file, limit, size, tolerances)
+    return points, normals
+
+
+def _check_on_surface(surface, points, normals, given, file: str, limit: float, size: float, tolerances: Tolerances) -> None:
+    """The contacts ``given`` (index, key) lie on the surface: one projection for all of them (a
+    mesh's closest-point query costs the same for one point as for many), the first bad one named."""
+    rows = [index for index, _ in given]
+    try:
+        distance, angle = surface_deviation(surface, points[rows], normals[rows])
+    except SurfaceError:
+        for index, key in given:  # name the contact that cannot be placed
+            try:
+                surface_deviation(surface, points[index][None, :], normals[index][None, :])
+            except SurfaceError as error:
+                raise SpecError(file, f"{key}.point", f"cannot be placed on the object ({error})") from None
+        raise
+    for (_, key), gap, turn in zip(given, distance, angle):
+        if not gap <= limit:
+            raise SpecError(
+                file, f"{key}.point",
+                f"is {gap:.6g} from the object's surface (tolerance {tolerances.surface_distance:g} x size {size:.6g};"
+                " see --surface-tolerance)",
+            )
+        if not math.degrees(turn) <= tolerances.surface_normal_degrees:
+            raise SpecError(
+                file, f"{key}.normal",
+                f"is {math.degrees(turn):.6g} degrees from the surface normal (tolerance "
+                f"{tolerances.surface_normal_degrees:g} degrees; see --normal-tolerance)",
+            )
 
 
 #: where a bad --metrics value comes from, for the one-line error

@@ -172,7 +172,7 @@ def longest_edge(manifold) -> float:
     return float(np.sqrt((ends**2).sum(axis=2)).max())
 
 
-def refine_to_edge(manifold, edge: float):
+def refine_to_edge(manifold, edge: float, key: str = "csg.max_edge"):
     """The manifold refined so that no edge is longer than ``edge``.
 
     ``Manifold.refine_to_length`` splits edges into pieces of "roughly" the length asked: manifold3d
@@ -187,7 +187,7 @@ def refine_to_edge(manifold, edge: float):
         if longest_edge(refined) <= edge * (1.0 + 1e-6):
             return refined
         length *= REFINE_SHRINK
-    raise MeshError("csg.max_edge", f"could not refine the workpiece to edges of at most {edge:g}")
+    raise MeshError(key, f"could not refine the workpiece to edges of at most {edge:g}")
 
 
 def _to_trimesh(manifold):
@@ -223,7 +223,7 @@ def build_workpiece(spec, key: str = "csg"):
     extent = float(np.max(high - low))
     if spec.round is None:
         edge = spec.max_edge if spec.max_edge is not None else extent / 20.0
-        refined = refine_to_edge(sharp, edge)
+        refined = refine_to_edge(sharp, edge, f"{key}.max_edge")
         return clean_mesh(_to_trimesh(refined), "the CSG workpiece", key=shape_key)
     r = spec.round
     _check_round(spec.shape, r, shape_key)
