@@ -132,6 +132,29 @@ def test_the_form_closure_margin_gradient_matches_finite_differences():
     assert np.allclose(tangential(evaluation.grad_normals, normals), fd, atol=1e-5 * np.abs(fd).max())
 
 
+def test_the_smooth_margin_is_within_tau_log_k_of_the_lp_margin_on_random_layouts():
+    """Random frictionless layouts of 7-12 contacts, most of them not in form closure: the smooth
+    margin must lie in [t* - tau log k, t*] of the LP margin (HiGHS). Newton's method from the
+    least-squares point used to stall where one force dominates (178 of 300 such layouts were off,
+    -0.357 where t* = 0.0156 on a fixture_block iterate)."""
+    from graspplan.fixture.closure import FormClosureMargin
+
+    function = FormClosureMargin()
+    rng = np.random.default_rng(0)
+    checked = 0
+    for _ in range(60):
+        k = int(rng.integers(7, 13))
+        normals = rng.normal(size=(k, 3))
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        points = -normals * rng.uniform(0.5, 1.5, size=(k, 1)) + rng.normal(scale=0.3, size=(k, 3))
+        contacts = ContactSet.uniform(points, normals, "fpc", torque_scale=1.0)
+        exact = _margin_by_linprog(contacts)
+        value = function.evaluate(contacts, gradient=False).value
+        assert exact - function.tau * np.log(k) - 1e-9 <= value <= exact + 1e-9, (k, exact, value)
+        checked += 1
+    assert checked == 60
+
+
 def test_the_highs_fallback_gives_the_same_margin_and_multiplier():
     from graspplan.fixture import forces
 
