@@ -33,6 +33,10 @@ def run_job(
     ``record`` keeps every start's iteration history in memory (for plots) even when the job's
     ``output.history`` does not write it; the document holds ``runs`` only when ``output.history``.
 
+    ``progress``, when given, is called as ``progress(done, best)`` after each finished start (or
+    chunk of starts): ``done`` the number of starts finished so far, ``best`` the best finite flow
+    value among them in the job's sense (None while there is none). It runs in this process.
+
     Raises
     ------
     SpecError

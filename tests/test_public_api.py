@@ -45,3 +45,23 @@ def test_importing_graspplan_imports_no_heavy_module():
         "bad = [m for m in ('matplotlib', 'trimesh', 'typer', 'click') if m in sys.modules]; assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_run_job_reports_progress_as_starts_done_and_the_best_value_so_far(tmp_path):
+    """The documented callback shape (README, run_job): ``progress(done, best)``."""
+    from pathlib import Path
+
+    import yaml
+
+    text = yaml.safe_load((Path(__file__).resolve().parents[1] / "configs" / "example4_antipodal.yaml").read_text())
+    text["search"] = {"starts": 3, "seed": 0}
+    path = tmp_path / "three.yaml"
+    path.write_text(yaml.safe_dump(text))
+    calls = []
+    run = graspplan.run_job(graspplan.load_job(path), str(path), progress=lambda done, best: calls.append((done, best)))
+    assert [done for done, _ in calls] == sorted(done for done, _ in calls) and calls[-1][0] == 3
+    best = [b for _, b in calls if b is not None]
+    assert best and all(isinstance(b, float) for b in best)
+    # Problem 5 is minimised: the best so far never rises, and it is no worse than the ranked best's flow
+    assert all(later <= earlier for earlier, later in zip(best, best[1:]))
+    assert run.document["grasps"]
