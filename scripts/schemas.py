@@ -310,6 +310,7 @@ def batch_summary_schema() -> dict:
         **closed(
             {
                 "schema": {"const": SCHEMA},
+                "graspplan_version": STRING,
                 "graspplan": STRING,
                 "engine": STRING,
                 "interrupted": BOOLEAN,
@@ -317,7 +318,7 @@ def batch_summary_schema() -> dict:
                 "totals": closed({key: COUNT for key in ["jobs", *statuses]}, ["jobs", *statuses]),
                 "jobs": {"type": "array", "items": row},
             },
-            ["schema", "graspplan", "engine", "interrupted", "seconds", "totals", "jobs"],
+            ["schema", "graspplan_version", "graspplan", "engine", "interrupted", "seconds", "totals", "jobs"],
         ),
     }
 

@@ -65,7 +65,8 @@ def summary_document(rows: list[JobReport], seconds: float, engine: str, interru
     totals = {status: sum(1 for r in rows if r.status == status) for status in (DONE, SKIPPED, FAILED, INTERRUPTED)}
     return {
         "schema": SCHEMA,
-        "graspplan": __version__,
+        "graspplan_version": __version__,  # the key every result uses
+        "graspplan": __version__,  # the same, under the name summaries had first (kept for scripts)
         "engine": engine,
         "interrupted": interrupted,
         "seconds": round(seconds, 3),
