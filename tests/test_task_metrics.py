@@ -112,6 +112,29 @@ def test_task_metrics_apply_only_with_a_task():
     assert not {"wrench_resistance", "isotropy"} & set(analyse(_cube_faces(), brackets="epsilon_l1").metrics)
 
 
+def test_task_metrics_solve_with_the_runs_tolerances(monkeypatch):
+    """The run's Tolerances reach the task metrics' programs; each tolerance set solves once."""
+    from graspplan.quality import task as task_module
+    from graspplan.tolerances import Tolerances
+
+    seen = []
+    real = task_module.least_clamping_force
+
+    def spy(*args, tolerances, **kwargs):
+        seen.append(tolerances)
+        return real(*args, tolerances=tolerances, **kwargs)
+
+    monkeypatch.setattr(task_module, "least_clamping_force", spy)
+    task = _task([[0, 0, 1.0], [1.0, 0, 0]])
+    contacts = _cube_faces()
+    loose = Tolerances(strict=False)
+    strict = Tolerances(strict=True)
+    for tolerances in (loose, strict):
+        for name in ("wrench_resistance", "partial_closure"):
+            registry.get(name, task=task, tolerances=tolerances).evaluate(contacts, gradient=False)
+    assert seen == [loose, loose, strict, strict]
+
+
 def test_a_point_of_application_adds_its_moment():
     class Spec:
         names = ["lever"]

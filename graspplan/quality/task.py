@@ -29,6 +29,7 @@ import numpy as np
 
 from ..contacts import ContactSet, grasp_map
 from ..fixture.forces import least_clamping_force, scaled_wrench
+from ..tolerances import DEFAULT, Tolerances
 from ..vectors import cross
 from .base import Evaluation, QualityFunction, Sense, register
 
@@ -83,15 +84,17 @@ class TaskMetric(QualityFunction):
         return super().applicable(models)
 
 
-def least_largest_normal_forces(contacts: ContactSet, task: TaskWrenches) -> list:
+def least_largest_normal_forces(contacts: ContactSet, task: TaskWrenches, tolerances: Tolerances = DEFAULT) -> list:
     """Per task wrench, the :class:`~graspplan.fixture.forces.ClampingForce` of the least largest
-    normal force; solved once per contact set and task (kept in ``contacts.derived``), so
+    normal force, solved with the run's ``tolerances`` (strict: an inaccurate solve is an error);
+    solved once per contact set, task and tolerances (kept in ``contacts.derived``), so
     ``wrench_resistance`` and ``partial_closure`` of one grasp share the solves."""
-    key = ("task least largest normal forces", id(task))
+    key = ("task least largest normal forces", id(task), tolerances)
     kept = contacts.derived.get(key)
     if kept is None or kept[0] is not task:
         every = np.ones(contacts.count, dtype=bool)
-        solved = [least_clamping_force(contacts, every, w, budget="max") for w in task.scaled(contacts.torque_scale)]
+        solved = [least_clamping_force(contacts, every, w, budget="max", tolerances=tolerances)
+                  for w in task.scaled(contacts.torque_scale)]
         kept = contacts.derived[key] = (task, solved)
     return kept[1]
 
@@ -102,7 +105,7 @@ class WrenchResistance(TaskMetric):
     sense = Sense.MINIMISE
 
     def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
-        solved = least_largest_normal_forces(contacts, self.task)
+        solved = least_largest_normal_forces(contacts, self.task, self.tolerances)
         for name, solution in zip(self.task.names, solved):
             if not solution.holds:
                 return Evaluation(np.inf, feasible=False, reason=f"no contact forces in the cones resist task wrench {name}")
@@ -116,7 +119,7 @@ class PartialClosure(TaskMetric):
     sense = Sense.MAXIMISE
 
     def evaluate(self, contacts: ContactSet, gradient: bool = True, bounds: bool = False) -> Evaluation:
-        solved = least_largest_normal_forces(contacts, self.task)
+        solved = least_largest_normal_forces(contacts, self.task, self.tolerances)
         limit = np.inf if self.task.force_limit is None else self.task.force_limit
         resisted = [s.holds and s.total <= limit for s in solved]
         return Evaluation(float(np.mean(resisted)), details={"resisted": dict(zip(self.task.names, resisted))})
