@@ -19,6 +19,7 @@ No optimiser and no conic solver: plain linear algebra (docs/certificates.md). T
 Examples:
   graspplan verify example5.json
   graspplan verify evaluated.json --allow-uncertified
+  graspplan verify /tmp/gear.json --base-dir configs
 
 Exit codes:
   0   every certificate holds (at least one is checked, unless
@@ -41,6 +42,11 @@ def verify(
     normal_tolerance: float = typer.Option(
         DEFAULT.surface_normal_degrees, "--normal-tolerance", help="Largest angle (degrees) between a normal and the surface's."
     ),
+    base_dir: Path = typer.Option(
+        None, "--base-dir", metavar="DIR", exists=True, file_okay=False,
+        help="Folder the job's relative paths (meshes) are resolved from: the job file's folder. "
+        "Default: the result's folder, then the working directory.",
+    ),
     quiet: bool = QUIET,
 ) -> None:
     reporter = Reporter("verify", quiet)
@@ -48,7 +54,7 @@ def verify(
         fail("command line: --surface-tolerance, --normal-tolerance: must not be negative", BAD_INPUT)
     try:
         data = load_result(result)
-        objects = object_check(data, result, surface_tolerance, normal_tolerance)
+        objects = object_check(data, result, surface_tolerance, normal_tolerance, base_dir)
         report = verify_result(data, objects=objects)
     except ResultFormatError as error:
         message = str(error)

@@ -43,6 +43,7 @@ from .certificate_numbers import (
 from .contacts import ContactSet, grasp_map
 from .errors import SurfaceError
 from .global_check import check_global, check_pruned
+from .gripper_check import check_gripper
 from .quality import (  # closed forms only: the registry would load every solver
     classical,
     positioning,
@@ -479,10 +480,11 @@ class ObjectCheck:
         return ""
 
 
-def object_check(data: dict, path=None, distance: float = DEFAULT.surface_distance, degrees: float = DEFAULT.surface_normal_degrees) -> ObjectCheck:
+def object_check(data: dict, path=None, distance: float = DEFAULT.surface_distance, degrees: float = DEFAULT.surface_normal_degrees,
+                 base_dir=None) -> ObjectCheck:
     """Rebuild the object of a result's ``job`` (parametric surfaces, meshes and CSG workpieces; no
-    optimiser and no solver). A relative mesh path is tried against the result file's folder and
-    the working directory."""
+    optimiser and no solver). A relative mesh path is resolved against ``base_dir`` (the job file's
+    folder) when given, else tried against the result file's folder and the working directory."""
     check = ObjectCheck(distance=distance, angle=math.radians(degrees))
     job = data.get("job")
     if not isinstance(job, dict) or "object" not in job:
@@ -498,8 +500,10 @@ def object_check(data: dict, path=None, distance: float = DEFAULT.surface_distan
     except SpecError as error:
         check.reason = f"the job cannot be read ({error.key}: {error.message})"
         return check
-    folders = [Path(path).parent] if path is not None else []
-    folders.append(Path.cwd())
+    if base_dir is not None:
+        folders = [Path(base_dir)]
+    else:
+        folders = ([Path(path).parent] if path is not None else []) + [Path.cwd()]
     last = ""
     for folder in folders:
         try:
@@ -509,8 +513,61 @@ def object_check(data: dict, path=None, distance: float = DEFAULT.surface_distan
             last = error.message
         except Exception as error:  # noqa: BLE001  (a mesh library's own error: reported, never a traceback)
             last = f"{type(error).__name__}: {error}"
-    check.reason = f"the object cannot be rebuilt ({last})"
+    hint = "" if base_dir is not None else "; --base-dir names the job file's folder"
+    check.reason = f"the object cannot be rebuilt ({last}{hint})"
     return check
+
+
+class _GripperCheck:
+    """The job's jaws and points sampled on the object, built on first use, for the grasps'
+    ``gripper`` records (:mod:`graspplan.gripper_check`)."""
+
+    def __init__(self, job: dict, frame: dict, objects: ObjectCheck | None):
+        self.job, self.frame, self.objects = job, frame, objects
+        self.built = False
+        self.jaws = self.samples = None
+        self.reason = ""
+        self.size = 1.0
+
+    def _build(self) -> None:
+        self.built = True
+        from .errors import SpecError
+        from .gripper.geometry import Jaws
+        from .spec import parse_job
+
+        try:
+            spec = parse_job(self.job, "<result>")
+        except SpecError as error:
+            self.reason = f"the job cannot be read ({error.key}: {error.message})"
+            return
+        if spec.gripper is None:
+            self.reason = "the job has no gripper: section"
+            return
+        self.jaws = Jaws.from_spec(spec.gripper.jaws)
+        size = self.frame.get("size")
+        self.size = float(size) if isinstance(size, (int, float)) and math.isfinite(size) and size > 0 else 1.0
+        if self.objects is not None and self.objects.surface is not None:
+            surface = self.objects.surface
+            self.size = tolerance_size(surface)
+            self.samples = surface.tessellate(GRIPPER_SAMPLING)[0]
+
+    def failure(self, grasp: dict, report: Report) -> str:
+        if not self.built:
+            self._build()
+        if self.jaws is None:
+            report.skip(f"grasps[].gripper ({self.reason})")
+            return ""
+        if self.samples is None:
+            report.skip("grasps[].gripper.clearance against the object (the object cannot be rebuilt)")
+        report.skip("grasps[].gripper.clearance's exact value (FCL's distance; verify checks that no "
+                    "point of the object is nearer a collision box)")
+        points = np.array([_vector(entry.get("point"), 3, f"contacts[{i}].point") for i, entry in enumerate(grasp["contacts"])])
+        return check_gripper(grasp["gripper"], points, self.jaws, self.size, self.samples)
+
+
+#: tessellation resolution of the points sampled on a parametric object for the gripper check
+#: (a mesh's own vertices are used as they are)
+GRIPPER_SAMPLING = 24
 
 
 def verify_result(data: dict, tolerances: Tolerances = DEFAULT, objects: ObjectCheck | None = None) -> Report:
@@ -540,13 +597,13 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT, objects: ObjectC
         expected = objects.surface.center_of_mass
         if np.linalg.norm(center - expected) > objects.distance * tolerance_size(objects.surface):
             return report.fail(f"frame.center_of_mass = {center.tolist()!r} but the object's is {expected.tolist()!r}")
+    grippers = _GripperCheck(job, frame, objects)
     for index, grasp in enumerate(data["grasps"]):
         where = f"grasps[{index}]"
         if not isinstance(grasp, dict):
             raise ResultFormatError(f"{where}: a grasp must be a mapping")
-        for extra in ("fixture", "gripper"):
-            if extra in grasp:
-                report.skip(f"grasps[].{extra} (its own measures)")
+        if "fixture" in grasp:
+            report.skip("grasps[].fixture (its own measures)")
         reason = marked_uncertified(grasp)
         certificate = grasp.get("certificate") if isinstance(grasp.get("certificate"), dict) else {}
         try:
@@ -561,6 +618,8 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT, objects: ObjectC
                         _vector(entry["coords"], 2, f"contacts[{i}].coords")
             if not failure and not reason:
                 failure = check_grasp(contacts, grasp, tolerances, report)
+            if not failure and "gripper" in grasp:
+                failure = grippers.failure(grasp, report)
         except CheckFailure as error:
             failure = str(error)
         if reason and not failure:

@@ -307,3 +307,64 @@ def test_steps_are_halved_until_the_grasp_fits_and_starts_are_executable():
     assert all(surface.executable(start) for start in starts)
     again = surface.random(np.random.default_rng(0), 2)
     assert np.array_equal(again.points, starts[0].points)  # a start is a function of its generator
+
+
+@pytest.mark.tampered_documents
+def test_verify_rechecks_the_gripper_record_and_catches_each_forgery(tmp_path):
+    """verify re-derives the gripper record from the contacts, the job's jaws and the object's
+    points (graspplan/gripper_check.py): each forged field fails, naming it. The job names its mesh
+    relative to its folder, and the result is written elsewhere: --base-dir finds the mesh."""
+    folder = tmp_path / "job"
+    folder.mkdir()
+    box_part(folder)
+    data = gripper_job("part.stl")
+    (folder / "job.yaml").write_text(yaml.safe_dump(data))
+    out = tmp_path / "elsewhere" / "out.json"
+    out.parent.mkdir()
+    ran = runner.invoke(app, ["optimize", str(folder / "job.yaml"), "-o", str(out)])
+    assert ran.exit_code == 0, ran.output
+    document = json.loads(out.read_text())
+    lost = runner.invoke(app, ["verify", str(out)])
+    assert lost.exit_code == 0 and "--base-dir" in lost.output and "clearance against the object" in lost.output
+    found = runner.invoke(app, ["verify", str(out), "--base-dir", str(folder)])
+    assert found.exit_code == 0, found.output
+    assert "contacts on the object" not in found.output and "clearance against the object" not in found.output
+    gripper = document["grasps"][0]["gripper"]
+    assert gripper["collision_free"] is True and gripper["clearance"] > 0
+
+    def forged(change):
+        copy = json.loads(json.dumps(document))
+        change(copy["grasps"][0]["gripper"])
+        path = tmp_path / "forged.json"
+        path.write_text(json.dumps(copy))
+        return runner.invoke(app, ["verify", str(path), "--base-dir", str(folder)])
+
+    def shift(box):
+        box["box"]["transform"][0][3] += 0.01
+
+    forgeries = {
+        "gripper.clearance": lambda g: g.update(clearance=g["clearance"] + 0.05),
+        "gripper.collision_free": lambda g: g.update(collision_free=False),
+        "gripper.width": lambda g: g.update(width=g["width"] + 1e-3),
+        "gripper.pose.quaternion_xyzw": lambda g: g["pose"].update(quaternion_xyzw=[0.0, 0.0, 0.0, 1.0]),
+        "gripper.geometry[0].box.transform": lambda g: shift(g["geometry"][0]),
+        "gripper.required_clearance": lambda g: g.update(required_clearance=0.0),
+    }
+    for key, change in forgeries.items():
+        result = forged(change)
+        assert result.exit_code == 1 and key in result.output, (key, result.output)
+    # every number of the record replaced by NaN, an infinity, a huge value or a string fails
+    from graspplan.verify import verify_result
+
+    fields = [("width",), ("clearance",), ("required_clearance",), ("free_approaches",), ("approaches",),
+              ("approach", 1), ("closing", 0), ("pose", "position", 2), ("pose", "quaternion_xyzw", 3),
+              ("pose", "matrix", 1, 2), ("geometry", 1, "box", "extents", 0), ("pads", 0, "box", "transform", 0, 3)]
+    for field in fields:
+        for bad in (float("nan"), float("inf"), 1e300, "0.1"):
+            copy = json.loads(json.dumps(document))
+            holder = copy["grasps"][0]["gripper"]
+            for key in field[:-1]:
+                holder = holder[key]
+            holder[field[-1]] = bad
+            report = verify_result(copy)
+            assert not report.ok and "gripper" in report.failure, (field, bad, report.failure)
