@@ -145,21 +145,28 @@ def epsilon_upper_estimates(contacts: ContactSet, samples: int = 64) -> dict:
     ``h_l1 = max_i S_i(G^T d)``, ``h_linf = sum_i S_i(G^T d)`` (S_i the support of contact i's
     unit-normal-force slice) and ``h_l2 = |Proj_FC(G^T d)|``. The directions are the 12 signed
     axes and ``samples`` fixed pseudo-random ones (seed 0), so the numbers are reproducible.
+    Computed once per contact set (kept in ``contacts.derived``): verify asks for the metrics' and
+    the brackets' checks.
     """
+    key = ("epsilon upper estimates", samples)
+    if key in contacts.derived:
+        return dict(contacts.derived[key])
     G = grasp_map(contacts)
     rng = np.random.default_rng(0)
     directions = np.concatenate([np.eye(6), -np.eye(6), rng.normal(size=(samples, 6))])
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     best = {name: math.inf for name in EPSILONS}
     with np.errstate(all="ignore"):  # the elliptic projection's bisection may touch its pole
-        for d in directions:
-            c = G.T @ d
+        C = directions @ G  # row j: G^T d_j
+        projected = np.linalg.norm(project(contacts, C), axis=1)  # every direction projected in one batch
+        for c, l2 in zip(C, projected):
             support = slice_support(contacts, c)[0]
             for name, value in (
                 ("epsilon_l1", np.max(support)),
                 ("epsilon_linf", np.sum(support)),
-                ("epsilon_l2", np.linalg.norm(project(contacts, c))),
+                ("epsilon_l2", l2),
             ):
                 if np.isfinite(value):
                     best[name] = min(best[name], float(value))
+    contacts.derived[key] = dict(best)
     return best

@@ -29,6 +29,9 @@ from .gripper.geometry import Jaws, box_transform, closing_frame, pose
 
 #: relative agreement of recomputed frame quantities (lengths relative to the object's size)
 RELATIVE = 1e-8
+#: tessellation resolution of the points sampled on a parametric or CSG object (a mesh's own
+#: vertices are used as they are)
+GRIPPER_SAMPLING = 24
 
 
 def _matrix(value, shape, key: str) -> np.ndarray:
@@ -158,3 +161,50 @@ def _check(record, points: np.ndarray, jaws: Jaws, size: float, samples) -> str:
                 return (f"gripper.clearance = {float(clearance)!r}, but a point of the object is {nearest!r} "
                         f"from the collision box {name}")
     return ""
+
+
+class GripperCheck:
+    """The job's jaws and points sampled on the object, built on first use, for the grasps'
+    ``gripper`` records (:mod:`graspplan.gripper_check`)."""
+
+    def __init__(self, job: dict, objects, size_of):
+        self.job, self.objects, self.size_of = job, objects, size_of
+        self.built = False
+        self.jaws = self.samples = None
+        self.reason = ""
+        self.size = 1.0
+
+    def _build(self) -> None:
+        self.built = True
+        from .errors import SpecError
+        from .spec import parse_job
+
+        try:
+            spec = parse_job(self.job, "<result>")
+        except SpecError as error:
+            self.reason = f"the job cannot be read ({error.key}: {error.message})"
+            return
+        if spec.gripper is None:
+            self.reason = "the job has no gripper: section"
+            return
+        self.jaws = Jaws.from_spec(spec.gripper.jaws)
+        self.size = self.jaws.max_width  # the job's own scale (validated by the spec), not a number of the result
+        if self.objects is not None and self.objects.surface is not None:
+            surface = self.objects.surface
+            self.size = self.size_of(surface)
+            self.samples = surface.tessellate(GRIPPER_SAMPLING)[0]
+
+    def failure(self, grasp: dict, skip) -> str:
+        """The first disagreement of ``grasp``'s record (``""`` when none); ``skip(what)`` names
+        what cannot be checked."""
+        if not self.built:
+            self._build()
+        if self.jaws is None:
+            skip(f"grasps[].gripper ({self.reason})")
+            return ""
+        if self.samples is None:
+            skip("grasps[].gripper.clearance against the object (the object cannot be rebuilt)")
+        skip("grasps[].gripper.clearance's exact value (FCL's distance; verify checks that no "
+             "point of the object is nearer a collision box)")
+        points = np.array([entry.get("point") for entry in grasp["contacts"]], dtype=float)  # checked by verify already
+        return check_gripper(grasp["gripper"], points, self.jaws, self.size, self.samples)

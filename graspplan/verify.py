@@ -43,7 +43,7 @@ from .certificate_numbers import (
 from .contacts import ContactSet, grasp_map
 from .errors import SurfaceError
 from .global_check import check_global, check_pruned
-from .gripper_check import check_gripper
+from .gripper_check import GripperCheck
 from .quality import (  # closed forms only: the registry would load every solver
     classical,
     positioning,
@@ -518,58 +518,6 @@ def object_check(data: dict, path=None, distance: float = DEFAULT.surface_distan
     return check
 
 
-class _GripperCheck:
-    """The job's jaws and points sampled on the object, built on first use, for the grasps'
-    ``gripper`` records (:mod:`graspplan.gripper_check`)."""
-
-    def __init__(self, job: dict, frame: dict, objects: ObjectCheck | None):
-        self.job, self.frame, self.objects = job, frame, objects
-        self.built = False
-        self.jaws = self.samples = None
-        self.reason = ""
-        self.size = 1.0
-
-    def _build(self) -> None:
-        self.built = True
-        from .errors import SpecError
-        from .gripper.geometry import Jaws
-        from .spec import parse_job
-
-        try:
-            spec = parse_job(self.job, "<result>")
-        except SpecError as error:
-            self.reason = f"the job cannot be read ({error.key}: {error.message})"
-            return
-        if spec.gripper is None:
-            self.reason = "the job has no gripper: section"
-            return
-        self.jaws = Jaws.from_spec(spec.gripper.jaws)
-        size = self.frame.get("size")
-        self.size = float(size) if isinstance(size, (int, float)) and math.isfinite(size) and size > 0 else 1.0
-        if self.objects is not None and self.objects.surface is not None:
-            surface = self.objects.surface
-            self.size = tolerance_size(surface)
-            self.samples = surface.tessellate(GRIPPER_SAMPLING)[0]
-
-    def failure(self, grasp: dict, report: Report) -> str:
-        if not self.built:
-            self._build()
-        if self.jaws is None:
-            report.skip(f"grasps[].gripper ({self.reason})")
-            return ""
-        if self.samples is None:
-            report.skip("grasps[].gripper.clearance against the object (the object cannot be rebuilt)")
-        report.skip("grasps[].gripper.clearance's exact value (FCL's distance; verify checks that no "
-                    "point of the object is nearer a collision box)")
-        points = np.array([_vector(entry.get("point"), 3, f"contacts[{i}].point") for i, entry in enumerate(grasp["contacts"])])
-        return check_gripper(grasp["gripper"], points, self.jaws, self.size, self.samples)
-
-
-#: tessellation resolution of the points sampled on a parametric object for the gripper check
-#: (a mesh's own vertices are used as they are)
-GRIPPER_SAMPLING = 24
-
-
 def verify_result(data: dict, tolerances: Tolerances = DEFAULT, objects: ObjectCheck | None = None) -> Report:
     """Re-check every grasp of a result (as loaded from JSON).
 
@@ -597,7 +545,7 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT, objects: ObjectC
         expected = objects.surface.center_of_mass
         if np.linalg.norm(center - expected) > objects.distance * tolerance_size(objects.surface):
             return report.fail(f"frame.center_of_mass = {center.tolist()!r} but the object's is {expected.tolist()!r}")
-    grippers = _GripperCheck(job, frame, objects)
+    grippers = GripperCheck(job, objects, tolerance_size)
     for index, grasp in enumerate(data["grasps"]):
         where = f"grasps[{index}]"
         if not isinstance(grasp, dict):
@@ -619,7 +567,7 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT, objects: ObjectC
             if not failure and not reason:
                 failure = check_grasp(contacts, grasp, tolerances, report)
             if not failure and "gripper" in grasp:
-                failure = grippers.failure(grasp, report)
+                failure = grippers.failure(grasp, report.skip)
         except CheckFailure as error:
             failure = str(error)
         if reason and not failure:

@@ -332,12 +332,18 @@ def test_verify_rechecks_the_gripper_record_and_catches_each_forgery(tmp_path):
     gripper = document["grasps"][0]["gripper"]
     assert gripper["collision_free"] is True and gripper["clearance"] > 0
 
+    from graspplan.gripper.geometry import Jaws
+    from graspplan.gripper_check import check_gripper
+    from graspplan.verify import object_check, verify_result
+
+    objects = object_check(document, out, base_dir=folder)  # the object rebuilt once for every forgery
+    assert objects.surface is not None
+    assert verify_result(document, objects=objects).ok
+
     def forged(change):
         copy = json.loads(json.dumps(document))
         change(copy["grasps"][0]["gripper"])
-        path = tmp_path / "forged.json"
-        path.write_text(json.dumps(copy))
-        return runner.invoke(app, ["verify", str(path), "--base-dir", str(folder)])
+        return verify_result(copy, objects=objects)
 
     def shift(box):
         box["box"]["transform"][0][3] += 0.01
@@ -351,20 +357,24 @@ def test_verify_rechecks_the_gripper_record_and_catches_each_forgery(tmp_path):
         "gripper.required_clearance": lambda g: g.update(required_clearance=0.0),
     }
     for key, change in forgeries.items():
-        result = forged(change)
-        assert result.exit_code == 1 and key in result.output, (key, result.output)
-    # every number of the record replaced by NaN, an infinity, a huge value or a string fails
-    from graspplan.verify import verify_result
-
+        report = forged(change)
+        assert not report.ok and key in report.failure, (key, report.failure)
+    # every number of the record replaced by NaN, an infinity, a huge value or a string fails,
+    # with the object or without it (the contacts alone then bound the clearance)
+    jaws = Jaws.from_spec(parse_job(data).gripper.jaws)
+    points = np.array([c["point"] for c in document["grasps"][0]["contacts"]])
+    samples = objects.surface.tessellate(4)[0]
+    assert check_gripper(gripper, points, jaws, jaws.max_width, samples) == ""
     fields = [("width",), ("clearance",), ("required_clearance",), ("free_approaches",), ("approaches",),
               ("approach", 1), ("closing", 0), ("pose", "position", 2), ("pose", "quaternion_xyzw", 3),
               ("pose", "matrix", 1, 2), ("geometry", 1, "box", "extents", 0), ("pads", 0, "box", "transform", 0, 3)]
     for field in fields:
         for bad in (float("nan"), float("inf"), 1e300, "0.1"):
-            copy = json.loads(json.dumps(document))
-            holder = copy["grasps"][0]["gripper"]
+            copy = json.loads(json.dumps(gripper))
+            holder = copy
             for key in field[:-1]:
                 holder = holder[key]
             holder[field[-1]] = bad
-            report = verify_result(copy)
-            assert not report.ok and "gripper" in report.failure, (field, bad, report.failure)
+            for on_object in (samples, None):
+                failure = check_gripper(copy, points, jaws, jaws.max_width, on_object)
+                assert failure.startswith("gripper."), (field, bad, failure)
