@@ -19,7 +19,7 @@ No optimiser and no conic solver: plain linear algebra (docs/certificates.md). T
 Examples:
   graspplan verify example5.json
   graspplan verify evaluated.json --allow-uncertified
-  graspplan verify /tmp/gear.json --base-dir configs
+  graspplan verify /tmp/gear.json --job-dir configs
 
 Exit codes:
   0   every certificate holds (at least one is checked, unless
@@ -43,7 +43,7 @@ def verify(
         DEFAULT.surface_normal_degrees, "--normal-tolerance", help="Largest angle (degrees) between a normal and the surface's."
     ),
     base_dir: Path = typer.Option(
-        None, "--base-dir", metavar="DIR", exists=True, file_okay=False,
+        None, "--job-dir", metavar="DIR", exists=True, file_okay=False,
         help="Folder the job's relative paths (meshes) are resolved from: the job file's folder. "
         "Default: the result's folder, then the working directory.",
     ),

@@ -513,7 +513,7 @@ def object_check(data: dict, path=None, distance: float = DEFAULT.surface_distan
             last = error.message
         except Exception as error:  # noqa: BLE001  (a mesh library's own error: reported, never a traceback)
             last = f"{type(error).__name__}: {error}"
-    hint = "" if base_dir is not None else "; --base-dir names the job file's folder"
+    hint = "" if base_dir is not None else "; --job-dir names the job file's folder"
     check.reason = f"the object cannot be rebuilt ({last}{hint})"
     return check
 

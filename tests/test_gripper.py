@@ -313,7 +313,7 @@ def test_steps_are_halved_until_the_grasp_fits_and_starts_are_executable():
 def test_verify_rechecks_the_gripper_record_and_catches_each_forgery(tmp_path):
     """verify re-derives the gripper record from the contacts, the job's jaws and the object's
     points (graspplan/gripper_check.py): each forged field fails, naming it. The job names its mesh
-    relative to its folder, and the result is written elsewhere: --base-dir finds the mesh."""
+    relative to its folder, and the result is written elsewhere: --job-dir finds the mesh."""
     folder = tmp_path / "job"
     folder.mkdir()
     box_part(folder)
@@ -325,8 +325,8 @@ def test_verify_rechecks_the_gripper_record_and_catches_each_forgery(tmp_path):
     assert ran.exit_code == 0, ran.output
     document = json.loads(out.read_text())
     lost = runner.invoke(app, ["verify", str(out)])
-    assert lost.exit_code == 0 and "--base-dir" in lost.output and "clearance against the object" in lost.output
-    found = runner.invoke(app, ["verify", str(out), "--base-dir", str(folder)])
+    assert lost.exit_code == 0 and "--job-dir" in lost.output and "clearance against the object" in lost.output
+    found = runner.invoke(app, ["verify", str(out), "--job-dir", str(folder)])
     assert found.exit_code == 0, found.output
     assert "contacts on the object" not in found.output and "clearance against the object" not in found.output
     gripper = document["grasps"][0]["gripper"]
