@@ -16,8 +16,11 @@ HELP = """Write a result (or a batch folder) as self-contained HTML pages that w
 
 A page shows the ranked grasps with every metric and its certificate re-checked by verify's own code, an interactive 3-D view of each grasp (object, contacts, inward forces, friction cones, the fingers' paths, gripper boxes) and the flows. A batch folder gets a summary page with a row per job, each linking to the job's page written beside it.
 
+A servo result's page shows the contacts' paths over the object and g3, the distance (or perimeter) and the residuals against time.
+
 Examples:
   graspplan report example5.json -o example5.html
+  graspplan report servo.json -o servo.html
   graspplan report out/ -o out/index.html --job-dir configs/
 
 Exit codes:
@@ -30,7 +33,7 @@ Exit codes:
 
 def report(
     source: Path = typer.Argument(
-        ..., metavar="RESULT.json", help="Result file (JSON) of optimize or evaluate, or a batch output folder (with summary.json)."
+        ..., metavar="RESULT.json", help="Result file (JSON) of optimize, evaluate or servo, or a batch output folder (with summary.json)."
     ),
     output: Path = typer.Option(..., "-o", "--output", help="HTML page to write (for a batch: the summary page; each job's page goes beside it)."),
     job_dir: Optional[Path] = typer.Option(

@@ -179,7 +179,8 @@ def test_a_batch_folder_gets_a_summary_page_linking_to_each_job(example5, tmp_pa
     [
         (lambda d: None, "file not found"),
         (lambda d: (d / "in.json").write_text("{not json"), "not valid JSON"),
-        (lambda d: (d / "in.json").write_text('{"schema": "graspplan.servo/1"}'), "not a graspplan result"),
+        (lambda d: (d / "in.json").write_text('{"schema": "graspplan.servo/1"}'), "series: missing"),
+        (lambda d: (d / "in.json").write_text('{"schema": "graspplan.other/1"}'), "not a graspplan result"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_no_page(tmp_path, setup, words):

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import html
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -22,23 +21,14 @@ from ..limits import MAX_CONTACTS_BYTES
 from ..result import write_atomic
 from ..spec import read_text
 from .canvas import css_colour, finger_colour
+from .report_html import figure_html, length_unit, number_text
+from .report_html import page as html_page
+from .report_servo import SERVO_SCHEMA, servo_page
 from .traces import check_result, surface_of_result, traces_from_document
 
 #: 3-D views drawn on one page (each is a WebGL context; browsers allow about 16)
 MAX_VIEWS = 8
 SUMMARY_SCHEMA = "graspplan.batch/1"
-STYLE = """
-body { font-family: system-ui, -apple-system, 'Segoe UI', sans-serif; margin: 1.5em 2em; color: #222; }
-h1 { font-size: 1.5em; margin-bottom: 0.2em; } h2 { font-size: 1.2em; margin-top: 1.6em; }
-table { border-collapse: collapse; margin: 0.6em 0; font-size: 0.9em; }
-th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; }
-th { background: #f0f0f0; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
-.ok { color: #1a7f37; font-weight: 600; } .bad { color: #c62828; font-weight: 600; } .muted { color: #777; }
-.swatch { display: inline-block; width: 0.9em; height: 0.9em; border: 1px solid #555; vertical-align: middle; }
-.note { background: #fff8e1; border-left: 4px solid #f0b400; padding: 0.4em 0.8em; }
-"""
-
-
 def read_json(path: Path, what: str = "result file") -> dict:
     """A JSON file's data; a missing, unreadable or non-JSON file is a SpecError naming it."""
     text = read_text(path, MAX_CONTACTS_BYTES, what)
@@ -46,14 +36,6 @@ def read_json(path: Path, what: str = "result file") -> dict:
         return json.loads(text)
     except json.JSONDecodeError as error:
         raise SpecError(path, "", f"not valid JSON (line {error.lineno})") from None
-
-
-def _number(value) -> str:
-    if isinstance(value, bool) or value is None:
-        return "n/a" if value is None else str(value).lower()
-    if isinstance(value, (int, float)):
-        return f"{value:.6g}" if math.isfinite(value) else str(value)
-    return html.escape(str(value))
 
 
 def grasp_status(document: dict, index: int) -> tuple[str, str]:
@@ -71,27 +53,6 @@ def grasp_status(document: dict, index: int) -> tuple[str, str]:
         return "muted", "uncertified: " + report.uncertified[0].split(": ", 1)[-1]
     kind = (grasp.get("certificate") or {}).get("kind", "certificate")
     return "ok", f"{kind.replace('_', ' ')}: verified"
-
-
-def _page(title: str, body: str, plotly_js: bool) -> str:
-    script = ""
-    if plotly_js:
-        from plotly.offline import get_plotlyjs
-
-        script = f'<script type="text/javascript">{get_plotlyjs()}</script>'
-    return (
-        f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>{html.escape(title)}</title>\n'
-        f"<style>{STYLE}</style>\n{script}\n</head>\n<body>\n{body}\n</body>\n</html>\n"
-    )
-
-
-def _figure_html(figure, div_id: str) -> str:
-    return figure.to_html(full_html=False, include_plotlyjs=False, div_id=div_id, config={"displaylogo": False, "responsive": True})
-
-
-def _length_unit(document: dict) -> str:
-    units = document.get("units")
-    return str(units.get("length", "")) if isinstance(units, dict) else ""
 
 
 def _grasp_table(document: dict, statuses: list) -> str:
@@ -113,11 +74,11 @@ def _grasp_table(document: dict, statuses: list) -> str:
         metrics = grasp.get("metrics") or {}
         cells = [
             f'<td><a href="#grasp-{rank}">{rank}</a></td>',
-            f'<td class="num">{_number(quality.get("value"))}</td>',
-            f"<td>{_number(grasp.get('force_closure'))}</td>",
+            f'<td class="num">{number_text(quality.get("value"))}</td>',
+            f"<td>{number_text(grasp.get('force_closure'))}</td>",
             f'<td class="{cls}">{html.escape(text)}</td>',
-            f"<td>{_number(converged)}{' (' + html.escape(reason) + ')' if reason else ''}</td>",
-        ] + [f'<td class="num">{_number(metrics.get(n))}</td>' for n in names]
+            f"<td>{number_text(converged)}{' (' + html.escape(reason) + ')' if reason else ''}</td>",
+        ] + [f'<td class="num">{number_text(metrics.get(n))}</td>' for n in names]
         rows.append("<tr>" + "".join(cells) + "</tr>")
     return f"<table><tr>{head}</tr>{''.join(rows)}</table>"
 
@@ -131,7 +92,7 @@ def _contact_table(record: dict) -> str:
             f'<tr><td><span class="swatch" style="background:{colour}"></span> {html.escape(str(role))} {i + 1}</td>'
             f"<td>{html.escape(str(np.round(contact['point'], 6).tolist()))}</td>"
             f"<td>{html.escape(str(np.round(contact['normal'], 6).tolist()))}</td>"
-            f"<td>{html.escape(str(contact.get('model', '')))}</td><td>{_number(contact.get('mu'))}</td></tr>"
+            f"<td>{html.escape(str(contact.get('model', '')))}</td><td>{number_text(contact.get('mu'))}</td></tr>"
         )
     return (
         "<table><tr><th>contact</th><th>point</th><th>outward normal</th><th>model</th><th>mu</th></tr>"
@@ -166,7 +127,7 @@ def result_page(document: dict, file: str = "<result>", base_dir: Path | None = 
                 paths[trace.rank] = np.concatenate(parts)
     name = job.name or Path(file).stem
     statuses = [grasp_status(document, i) for i in range(len(document["grasps"]))]
-    unit = _length_unit(document)
+    unit = length_unit(document)
     default_model = job.contacts.model if job.contacts is not None else None
     default_mu = job.contacts.mu if job.contacts is not None else None
     quality = document["grasps"][0].get("quality") or {}
@@ -179,7 +140,7 @@ def result_page(document: dict, file: str = "<result>", base_dir: Path | None = 
              f"quality <b>{html.escape(str(quality.get('name', job.quality)))}</b> ({html.escape(str(quality.get('sense', '')))})",
              f"object: {html.escape(job.object.kind)}"]
     if stats:
-        facts.append(", ".join(f"{html.escape(str(k))} {_number(v)}" for k, v in stats.items() if not isinstance(v, (dict, list))))
+        facts.append(", ".join(f"{html.escape(str(k))} {number_text(v)}" for k, v in stats.items() if not isinstance(v, (dict, list))))
     if document.get("version") or document.get("graspplan_version"):
         facts.append(f"graspplan {html.escape(str(document.get('version') or document.get('graspplan_version')))}")
     parts.append("<p>" + " &middot; ".join(facts) + "</p>")
@@ -196,23 +157,23 @@ def result_page(document: dict, file: str = "<result>", base_dir: Path | None = 
         rank = record.get("rank", index + 1)
         cls, text = statuses[index]
         value = (record.get("quality") or {}).get("value")
-        parts.append(f'<h2 id="grasp-{rank}">Grasp {rank}: {html.escape(str(quality.get("name", "")))} = {_number(value)}</h2>')
-        parts.append(f'<p>certificate: <span class="{cls}">{html.escape(text)}</span>; force closure: {_number(record.get("force_closure"))}</p>')
+        parts.append(f'<h2 id="grasp-{rank}">Grasp {rank}: {html.escape(str(quality.get("name", "")))} = {number_text(value)}</h2>')
+        parts.append(f'<p>certificate: <span class="{cls}">{html.escape(text)}</span>; force closure: {number_text(record.get("force_closure"))}</p>')
         parts.append(_contact_table(record))
         if index < MAX_VIEWS:
             figure = grasp_figure(surface, record, paths.get(rank), default_model, default_mu, unit)
-            parts.append(_figure_html(figure, f"grasp-{rank}-view"))
+            parts.append(figure_html(figure, f"grasp-{rank}-view"))
         else:
             parts.append(f"<p class='muted'>(3-D views are drawn for the first {MAX_VIEWS} grasps only.)</p>")
     flows = flow_figure(data)
     if flows is not None:
         parts.append("<h2>The flows</h2>")
         parts.append("<p class='muted'>Every start's flow in grey, the reported grasps' starts in colour.</p>")
-        parts.append(_figure_html(flows, "flows"))
+        parts.append(figure_html(flows, "flows"))
     else:
         parts.append("<p class='muted'>The result holds no flow histories (run the job with <code>output.history: true</code> "
                      "for the flows' chart and the fingers' paths).</p>")
-    return _page(f"graspplan: {name}", "\n".join(parts), plotly_js=True)
+    return html_page(f"graspplan: {name}", "\n".join(parts), plotly_js=True)
 
 
 def summary_page(summary: dict, links: dict, file: str = "summary.json") -> str:
@@ -231,21 +192,21 @@ def summary_page(summary: dict, links: dict, file: str = "summary.json") -> str:
         cells = []
         for column in columns:
             value = row.get(column)
-            text = "" if value is None else _number(value)
+            text = "" if value is None else number_text(value)
             if column == "name" and row.get("result") in links:
                 text = f'<a href="{html.escape(links[row["result"]])}">{text}</a>'
             cls = {"done": "ok", "skipped": "ok", "failed": "bad"}.get(str(value), "") if column == "status" else ""
             cells.append(f'<td class="{cls}">{text}</td>')
         rows.append("<tr>" + "".join(cells) + "</tr>")
     totals = summary.get("totals") or summary.get("counts") or {}
-    facts = [f"{html.escape(str(k))}: {_number(v)}" for k, v in (totals.items() if isinstance(totals, dict) else [])]
+    facts = [f"{html.escape(str(k))}: {number_text(v)}" for k, v in (totals.items() if isinstance(totals, dict) else [])]
     body = (
         "<h1>graspplan batch</h1>"
         + (f"<p>{' &middot; '.join(facts)}</p>" if facts else "")
         + "<table><tr>" + "".join(f"<th>{c.replace('_', ' ')}</th>" for c in columns) + "</tr>" + "".join(rows) + "</table>"
-        + "<p class='muted'>Each job's name links to its page (optimisation and fixture results).</p>"
+        + "<p class='muted'>Each job's name links to its page (optimisation, fixture and servo results).</p>"
     )
-    return _page("graspplan batch summary", body, plotly_js=False)
+    return html_page("graspplan batch summary", body, plotly_js=False)
 
 
 def report_pages(source, output, base_dir: Path | None = None) -> dict:
@@ -269,16 +230,23 @@ def report_pages(source, output, base_dir: Path | None = None) -> dict:
                 continue
             path = source / result
             document = read_json(path)
-            if not isinstance(document, dict) or document.get("schema") != "graspplan.result/1":
-                continue  # servo runs and other documents get a row without a page
+            schema = document.get("schema") if isinstance(document, dict) else None
+            if schema not in PAGES:
+                continue  # other documents get a row without a page
             page = output.with_name(f"{output.stem}-{Path(result).stem}.html")
-            pages[page] = result_page(document, str(path), base_dir if base_dir is not None else _job_folder(row, source),
-                                      back=output.name)
+            pages[page] = PAGES[schema](document, str(path), base_dir if base_dir is not None else _job_folder(row, source),
+                                        back=output.name)
             links[result] = page.name
         pages[output] = summary_page(summary, links, str(summary_file))
         return pages
     document = read_json(source)
-    return {output: result_page(document, str(source), base_dir if base_dir is not None else source.parent)}
+    schema = document.get("schema") if isinstance(document, dict) else None
+    build = PAGES.get(schema, result_page)  # anything else is checked (and refused) as a result
+    return {output: build(document, str(source), base_dir if base_dir is not None else source.parent)}
+
+
+#: the page of each kind of document, by its schema
+PAGES = {"graspplan.result/1": result_page, SERVO_SCHEMA: servo_page}
 
 
 def _job_folder(row: dict, source: Path) -> Path:
