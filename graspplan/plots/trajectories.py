@@ -227,7 +227,7 @@ def trajectory_figure(data: FlowTraces, width: int = 1200, height: int = 480, vi
                     color=[finger_colour(finger)], edgecolors="black", linewidths=0.6,
                     alpha=1.0 if visible[finger] else 0.3, zorder=5, depthshade=False,
                 )
-        set_equal_box(axes, vertices.min(axis=0), vertices.max(axis=0), zoom=1.2, unit=data.length_unit)
+        set_equal_box(axes, vertices.min(axis=0), vertices.max(axis=0), zoom=1.0, unit=data.length_unit)
         axes.set_title(view_title(elevation, azimuth), fontsize=8)
     _legend(figure, data, bool(paths))
     what = "contact trajectories" if paths else "contacts"
