@@ -19,6 +19,7 @@ import numpy as np
 from .contacts import ContactModel, ContactSet
 from .global_search.bounds import BoxBounds
 from .global_search.domain import reduced_domain
+from .global_search.radius import RADIUS, Objective, RadiusBounds, attained
 from .quality.simplified import SimplifiedAnalyticCenter, SimplifiedMaxTransfer
 from .surfaces import Ellipsoid, Sphere, Superquadric
 
@@ -45,12 +46,21 @@ def check_global(data: dict) -> str:
         return f"global.{missing[0]}: required key is missing"
     if not isinstance(section["proven"], bool):
         return f"global.proven = {section['proven']!r} is not a boolean"
+    name = (data.get("job") or {}).get("quality") if isinstance(data.get("job"), dict) else None
     try:
-        lower, upper, gap = (_number(section, key) for key in ("lower", "upper", "gap"))
+        if name == "max_normal_force" and section.get("upper") is None and section.get("gap") is None:
+            # g2 = 1 / 0: no grasp found is force closure, so the upper bound is infinite (null)
+            if section["proven"]:
+                return "global.proven is true but global.upper is null (infinite)"
+            lower, upper, gap = _number(section, "lower"), math.inf, math.inf
+        else:
+            lower, upper, gap = (_number(section, key) for key in ("lower", "upper", "gap"))
         boxes = _number(section, "boxes")
         target = _number(section, "target_gap") if "target_gap" in section else None
     except ValueError as error:
         return str(error)
+    if not math.isfinite(upper):
+        return "" if attained(name, data.get("grasps") or []) == math.inf else "global.upper is null but a grasp is force closure"
     scale = max(1.0, abs(upper))
     if boxes < 0 or boxes != int(boxes):
         return f"global.boxes = {section['boxes']!r} is not a count"
@@ -71,9 +81,16 @@ def check_global(data: dict) -> str:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return "global: the best grasp has no quality value"
     # the incumbent is the best grasp: the upper end of a minimum's bounds, the lower of a maximum's
-    attained, key = (upper, "upper") if quality.get("sense") == "minimise" else (lower, "lower")
-    if abs(float(value) - attained) > MATCH * scale:
-        return f"global.{key} = {attained!r} but the best grasp's value is {value!r}"
+    stated, key = (upper, "upper") if quality.get("sense") == "minimise" else (lower, "lower")
+    if name in RADIUS:
+        # its value is the best certified bracket end among the grasps (docs/global.md)
+        best = attained(name, grasps)
+        expected = -best if name == "epsilon_l1" else best
+        if abs(expected - stated) > MATCH * scale:
+            return f"global.{key} = {stated!r} but the grasps' best certified bracket end is {expected!r}"
+        return ""
+    if abs(float(value) - stated) > MATCH * scale:
+        return f"global.{key} = {stated!r} but the best grasp's value is {value!r}"
     return ""
 
 
@@ -116,6 +133,7 @@ def _surface_of(spec: dict):
 
 
 def _problem_of(data: dict):
+    """``(problem, domain)`` of the simplified functions, or ``(RadiusBounds, domain)``."""
     job, frame = data.get("job") or {}, data.get("frame") or {}
     contacts = job["contacts"]
     k = int(contacts["count"])
@@ -125,10 +143,13 @@ def _problem_of(data: dict):
         np.full(k, float(contacts.get("torsion_mu") or 0.0)),
         float(frame.get("torque_scale", job.get("torque_scale"))),
     )
+    surface = _surface_of(job["object"])
+    domain = reduced_domain(surface, k)
+    if job["quality"] in RADIUS:
+        return RadiusBounds(template, domain), domain
     qualities = {"simplified_analytic_center": SimplifiedAnalyticCenter, "simplified_max_transfer": SimplifiedMaxTransfer}
     quality = qualities[job["quality"]]()
-    surface = _surface_of(job["object"])
-    return _ClosedForm(surface, quality, template), reduced_domain(surface, k)
+    return _ClosedForm(surface, quality, template), domain
 
 
 def check_pruned(data: dict) -> str:
@@ -145,6 +166,8 @@ def check_pruned(data: dict) -> str:
         problem, domain = _problem_of(data)
     except (KeyError, TypeError, ValueError) as error:
         return f"global.pruned: the job cannot be rebuilt ({type(error).__name__}: {error})"
+    if isinstance(problem, RadiusBounds):
+        return _check_radius_boxes(data, kept, problem, domain)
     d = domain.dimension
     lower_all = float(section["lower"])
     rng = np.random.default_rng(0)
@@ -169,10 +192,59 @@ def check_pruned(data: dict) -> str:
         recomputed = float(bounds.lower(lo[None], hi[None], centre)[0])
         if recomputed < stated - MATCH * scale:
             return f"{where}: the bound arithmetic gives {recomputed!r}, below the stated {stated!r}"
-        corners = np.where(rng.random((8, d)) < 0.5, lo, hi)
-        inside = lo + rng.random((SAMPLES, d)) * (hi - lo)
-        points = np.concatenate([corners, inside, 0.5 * (lo + hi)[None]]) if d else np.zeros((1, 0))
-        values = bounds.values(domain.samples(points))
+        values = bounds.values(domain.samples(_sampled(rng, lo, hi)))
         if values.min() < stated - MATCH * scale:
             return f"{where}: the quality is {values.min()!r} inside the box, below its bound {stated!r}"
+    return ""
+
+
+def _sampled(rng, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """8 random corners, ``SAMPLES`` random points and the centre of the box ``[lo, hi]``."""
+    d = len(lo)
+    if not d:
+        return np.zeros((1, 0))
+    corners = np.where(rng.random((8, d)) < 0.5, lo, hi)
+    inside = lo + rng.random((SAMPLES, d)) * (hi - lo)
+    return np.concatenate([corners, inside, 0.5 * (lo + hi)[None]])
+
+
+def _check_radius_boxes(data: dict, kept: list, bounds: RadiusBounds, domain) -> str:
+    """The kept boxes of ``epsilon_l1`` and ``max_normal_force``, each with ``radius`` (a bound U
+    of r over the box) and the ``directions`` D that gave it: U respects the section's bounds
+    (``U <= global.upper`` for the maximised epsilon, ``1 / U >= global.lower`` for g2), the
+    interval arithmetic recomputed with D gives at most U, and at the box's corners, centre and
+    sampled points the closed form ``min_{d in D} h_x(d) / |d|`` (through the grasp map) is at
+    most U."""
+    section = data["global"]
+    objective = Objective(data["job"]["quality"])
+    d = domain.dimension
+    rng = np.random.default_rng(0)
+    for index, entry in enumerate(kept):
+        where = f"global.pruned[{index}]"
+        try:
+            lo = np.asarray(entry["lo"], dtype=float).reshape(d)
+            hi = np.asarray(entry["hi"], dtype=float).reshape(d)
+            stated = float(entry["radius"])
+            D = np.asarray(entry["directions"], dtype=float).reshape(-1, 6)
+        except (KeyError, TypeError, ValueError):
+            return f"{where}: needs lo and hi of {d} numbers, a radius bound and directions of 6 numbers each"
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all() and np.isfinite(D).all() and math.isfinite(stated)):
+            return f"{where}: not finite"
+        if not len(D) or not (np.abs(D).max(axis=1) > 0).all() or stated < 0:
+            return f"{where}: needs nonzero directions and a radius bound >= 0"
+        if (lo > hi).any() or (lo < domain.lower - 1e-9).any() or (hi > domain.upper + 1e-9).any():
+            return f"{where}: not a box of the search domain"
+        slack = MATCH * max(1.0, stated)
+        if objective.inverse:
+            limit, g2 = float(section["lower"]), float(objective.lower_of([stated])[0])
+            if g2 < limit - MATCH * max(1.0, abs(limit)):
+                return f"{where}: its bound 1 / {stated!r} is below global.lower = {limit!r}"
+        elif stated > float(section["upper"]) + slack:
+            return f"{where}: its bound {stated!r} is above global.upper = {section['upper']!r}"
+        radius = float(bounds.upper(lo[None], hi[None], [D])[0][0])
+        if radius > stated + slack:
+            return f"{where}: the bound arithmetic with its directions gives r <= {radius!r}, above the stated {stated!r}"
+        h = float(bounds.support(domain.samples(_sampled(rng, lo, hi)), D).min(axis=1).max())
+        if h > stated + slack:
+            return f"{where}: min over its directions of h(d) / |d| is {h!r} inside the box, above its bound {stated!r}"
     return ""

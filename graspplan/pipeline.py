@@ -17,7 +17,7 @@ from typing import Any, Callable
 from .analysis import analyse
 from .errors import SolverError, SpecError, SurfaceError
 from .flow import FlowSettings
-from .global_search.stage import check_global, global_stage
+from .global_search.stage import check_global, global_record, global_stage
 from .multistart import StartResult, distinct_ranked, rechecked, run_start, run_starts, start_samples
 from .problem import Problem
 from .records import GraspRecord, SearchRecord, run_record, with_ties
@@ -149,7 +149,7 @@ def run_search(
     job_record, frame = job_and_frame(job, problem)
     document = result_document(job_record, [g.to_dict() for g in grasps], stats, frame, runs)
     if certified is not None:
-        document["global"] = certified.record()
+        document["global"] = global_record(certified, problem.quality.name, document["grasps"])
     return JobRun(document, problem, results, chosen)
 
 

@@ -237,10 +237,16 @@ BATCH_BLOCK = closed({"content_hash": STRING, "kind": STRING, "best_quality": NU
 #: the certified global search's bounds (``search.method: global``, docs/global.md)
 GLOBAL = closed(
     {
-        "lower": NUMBER, "upper": NUMBER, "gap": NUMBER, "proven": BOOLEAN, "boxes": COUNT, "seconds": NUMBER,
-        "target_gap": NUMBER, "stopped": {"enum": ["gap", "nodes", "time", "exhausted"]}, "open_boxes": COUNT,
-        "flows": COUNT, "symmetries": vector(None, STRING),
-        "pruned": vector(None, closed({"lo": vector(None), "hi": vector(None), "lower": NUMBER}, ["lo", "hi", "lower"])),
+        # upper and gap are null (infinite) only for max_normal_force when no grasp is force closure
+        "lower": NUMBER, "upper": NUMBER_OR_NULL, "gap": NUMBER_OR_NULL, "proven": BOOLEAN, "boxes": COUNT,
+        "seconds": NUMBER, "target_gap": NUMBER, "stopped": {"enum": ["gap", "nodes", "time", "exhausted"]},
+        "open_boxes": COUNT, "flows": COUNT, "symmetries": vector(None, STRING),
+        # epsilon_l1 and max_normal_force: box centres solved, incumbents bracketed
+        "solves": COUNT, "brackets": COUNT,
+        # a box's bound: "lower" (the simplified functions) or "radius" with its "directions"
+        # (epsilon_l1, max_normal_force: a bound of r over the box and the wrench directions giving it)
+        "pruned": vector(None, closed({"lo": vector(None), "hi": vector(None), "lower": NUMBER, "radius": NUMBER,
+                                       "directions": vector(None, vector(6))}, ["lo", "hi"])),
     },
     ["lower", "upper", "gap", "proven", "boxes", "seconds"],
 )

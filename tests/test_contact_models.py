@@ -237,6 +237,9 @@ class _Number(float):
 
     __rmul__ = __mul__
 
+    def sqrt(self):
+        return _Number(np.sqrt(float(self)))
+
 
 @pytest.mark.parametrize("model", ["fpc", "pcwf", "sfce"])
 def test_the_dual_residual_is_the_grasp_maps(model):
@@ -254,3 +257,22 @@ def test_the_dual_residual_is_the_grasp_maps(model):
         nu = [_Number(v) for v in -contacts.normals[i]]
         value = behaviour.dual_residual(p, nu, [_Number(v) for v in y[:3]], [_Number(v) for v in y[3:]], 1.0 / contacts.torque_scale)
         assert float(value) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("model", ["fpc", "pcwf", "sfce"])
+def test_the_dual_slice_support_is_the_grasp_maps(model):
+    """raw_i = q . nu + N*(q_t, spin) from the model's closed form against ``G_i^T d`` and the
+    cones' slice support (another route: the stacked dual vector split by the model)."""
+    contacts = contact_set(model, count=3, seed=9)
+    rng = np.random.default_rng(10)
+    behaviour = ContactModel(model).behaviour
+    inverse = 1.0 / contacts.torque_scale
+    for _ in range(5):
+        d = rng.normal(size=6)
+        expected = cones.slice_support(contacts, grasp_map(contacts).T @ d)[0]
+        for i in range(contacts.count):
+            p, nu = contacts.points[i], -contacts.normals[i]
+            q = d[:3] + np.cross(d[3:], p) * inverse
+            raw = behaviour.dual_slice_support([_Number(v) for v in q], [_Number(v) for v in nu],
+                                               _Number(d[3:] @ nu * inverse), contacts.mu[i], contacts.torsion_mu[i])
+            assert max(float(raw), 0.0) == pytest.approx(expected[i], rel=1e-10, abs=1e-12)

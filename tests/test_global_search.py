@@ -331,7 +331,7 @@ def test_a_better_point_found_by_the_boxes_becomes_a_ranked_grasp():
         (SPHERE, 3, "simplified_analytic_center", {"method": "global", "time_limit": math.inf}, "search.time_limit", ""),
         (SPHERE, 3, "simplified_analytic_center", {"method": "exhaustive"}, "search.method", ""),
         (SPHERE, 4, "simplified_analytic_center", {"method": "global"}, "search.method", "at most 3 contacts"),
-        (SPHERE, 3, "epsilon_l1", {"method": "global"}, "search.method", "certified box bounds"),
+        (SPHERE, 3, "epsilon_l2", {"method": "global"}, "search.method", "certified box bounds"),
     ],
 )
 def test_jobs_the_global_search_cannot_take_are_refused_naming_the_key(obj, count, quality, search, key, message):

@@ -13,6 +13,7 @@ import math
 from ..errors import SpecError
 from ..flow import FlowSettings, StopReason, gradient_flow
 from ..multistart import StartResult
+from .radius import attained
 from .search import KEPT, GlobalOutcome, run_global, unsupported
 
 
@@ -36,20 +37,39 @@ def global_stage(job, problem, admitted, settings: FlowSettings, first_index: in
     value = math.inf if best is None else sign * best.flow.evaluation.value
     sample = None if best is None else best.flow.sample
     outcome = run_global(problem, value, sample, job.search.global_gap, job.search.global_time_limit, settings, kept=KEPT)
-    tie = job.search.tolerance * max(1.0, abs(value)) if math.isfinite(value) else 0.0
-    if outcome.sample is None or not outcome.upper < value - tie:
-        return outcome, None
+    if outcome.radius:
+        # the incumbent's value is its bracket's end (above the flows' own value): a point of the
+        # boxes joins the grasps when it is not the flows' best and certified better than it
+        if outcome.sample is None or outcome.sample is sample:
+            return outcome, None
+    else:
+        tie = job.search.tolerance * max(1.0, abs(value)) if math.isfinite(value) else 0.0
+        if outcome.sample is None or not outcome.upper < value - tie:
+            return outcome, None
     flow = outcome.flow
     if flow is None or flow.sample is not outcome.sample:
         flow = gradient_flow(problem, outcome.sample, settings, record=True)
     if flow.reason is StopReason.FAILED or flow.evaluation is None:
         return outcome, None
-    outcome = _with_upper(outcome, min(outcome.upper, sign * flow.evaluation.value))
+    if not outcome.radius:
+        outcome = _with_upper(outcome, min(outcome.upper, sign * flow.evaluation.value))
     return outcome, StartResult(first_index, flow)
+
+
+def global_record(outcome: GlobalOutcome, quality_name: str, grasps: list) -> dict:
+    """The result's ``global`` section, once the grasps are written: for the radius functions the
+    attained end is the best bracket among the grasps (what ``verify`` can check), and the other
+    end is the boxes' own bound (or that attained value, if lower)."""
+    if outcome.radius:
+        upper = attained(quality_name, grasps)
+        outcome.lower = min(outcome.bound, upper)
+        outcome = _with_upper(outcome, upper)
+        outcome.proven = bool(outcome.proven and outcome.gap <= outcome.target_gap * max(1.0, abs(upper)))
+    return outcome.record()
 
 
 def _with_upper(outcome: GlobalOutcome, upper: float) -> GlobalOutcome:
     outcome.upper = upper
-    tolerance = outcome.target_gap * max(1.0, abs(upper))
+    tolerance = outcome.target_gap * max(1.0, abs(upper)) if math.isfinite(upper) else 0.0
     outcome.proven = bool(outcome.proven or (outcome.stopped != "time" and outcome.gap <= tolerance))
     return outcome

@@ -84,6 +84,9 @@ class Outcome:
     open: int
     seconds: float
     pruned: list = field(default_factory=list)
+    #: the least lower bound over every region, closed or open, without the incumbent (``inf``
+    #: when none was bounded): ``lower = min(upper, bound)``
+    bound: float = math.inf
 
     @property
     def gap(self) -> float:
@@ -199,7 +202,8 @@ def minimise(
     for entry in heap:
         if entry[0] >= upper - tolerance:
             close(entry[0], entry[2])
-    lower = min([upper, closed_lower] + [entry[0] for entry in still_open])
+    bound = min([closed_lower] + [entry[0] for entry in still_open])
+    lower = min(upper, bound)
     proven = math.isfinite(upper) and upper - lower <= tolerance
     if proven:
         stopped = "gap"
@@ -213,4 +217,5 @@ def minimise(
         open=len(still_open),
         seconds=clock() - start,
         pruned=pruned,
+        bound=float(bound),
     )
