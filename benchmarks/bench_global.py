@@ -2,7 +2,7 @@
 side with the 64-start multi-start search in the same run, and how often the starts found the
 certified optimum.
 
-    python benchmarks/bench_global.py [--time-limit 30] [--quick]
+    python benchmarks/bench_global.py [--time-limit 30] [--quick] [--radius]
 
 For each case the table gives, per gap, the branch and bound **from the multi-start incumbent** (as
 ``method: global`` runs it), **from no incumbent** (its boxes' centres and the flows it starts
@@ -42,6 +42,19 @@ CASES = (
 )
 
 
+#: epsilon_l1 (E) and max_normal_force (G2): the radius bounds (``--radius``)
+RADIUS_CASES = (
+    ("sphere, 2 sfce, E", SPHERE, 2, "sfce", "epsilon_l1"),
+    ("sphere, 2 sfce, G2", SPHERE, 2, "sfce", "max_normal_force"),
+    ("sphere, 3 pcwf, E", SPHERE, 3, "pcwf", "epsilon_l1"),
+    ("sphere, 3 pcwf, G2", SPHERE, 3, "pcwf", "max_normal_force"),
+    ("ellipsoid (1,1,3), 2 sfce, E", ELLIPSOID, 2, "sfce", "epsilon_l1"),
+    ("ellipsoid (1,1,3), 2 sfce, G2", ELLIPSOID, 2, "sfce", "max_normal_force"),
+    ("superquadric, 2 sfce, E", SUPERQUADRIC, 2, "sfce", "epsilon_l1"),
+    ("superquadric, 2 sfce, G2", SUPERQUADRIC, 2, "sfce", "max_normal_force"),
+)
+
+
 def problem_of(obj, count, model, quality):
     contacts = {"count": count, "model": model, "mu": 0.5}
     if model == "sfce":
@@ -49,11 +62,56 @@ def problem_of(obj, count, model, quality):
     return build_problem(parse_job({"object": obj, "contacts": contacts, "quality": quality}))
 
 
+def radius_main(time_limit: float, quick: bool) -> None:
+    """The radius functions: per case and gap, from the 64-start incumbent and from none (box
+    centres, the flows started there and their brackets), with the bounds the run reached in the
+    quality's own sense; then, on the sphere with three fingers, the bound's directions inherited
+    from the parent (lazy: a child is solved only when they do not close it) against every box
+    solved."""
+    settings = FlowSettings()
+    cases = RADIUS_CASES[:2] if quick else RADIUS_CASES
+    print("| case | gap | from | boxes | centre solves | brackets | seconds | proven (bounds reached) | found (of 64) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for label, obj, count, model, quality in cases:
+        problem = problem_of(obj, count, model, quality)
+        sign = problem.quality.loss_sign()
+        began = time.perf_counter()
+        results = run_starts(problem, start_samples(problem, 64, 0), settings, record=False)
+        multistart = time.perf_counter() - began
+        good = [r for r in results if r.ok and math.isfinite(r.flow.evaluation.value)]
+        losses = np.array([sign * r.flow.evaluation.value for r in good])
+        best = min(good, key=lambda r: sign * r.flow.evaluation.value)
+        for gap in (1e-2, 1e-3):
+            for start, value, sample in (("64 starts", sign * best.flow.evaluation.value, best.flow.sample), ("none", math.inf, None)):
+                outcome = run_global(problem, value, sample, gap, time_limit, settings)
+                record = outcome.record()
+                tolerance = gap * max(1.0, abs(outcome.upper))
+                found = int((losses <= outcome.lower + tolerance).sum()) if outcome.proven else "-"
+                reached = f"{outcome.proven} ([{record['lower']:.6g}, {record['upper']:.6g}], gap {outcome.gap:.2g})"
+                print(f"| {label} | {gap:g} | {start} | {outcome.boxes} | {outcome.solves} | {outcome.brackets} | "
+                      f"{outcome.seconds:.2f} | {reached} | {found} |", flush=True)
+        print(f"| {label} | | 64-start multi-start: {multistart:.1f} s | | | | | | |", flush=True)
+    label, obj, count, model, quality = RADIUS_CASES[2]
+    problem = problem_of(obj, count, model, quality)
+    for inherit in (True, False):
+        saved, global_search.INHERIT = global_search.INHERIT, inherit
+        try:
+            outcome = run_global(problem, math.inf, None, 5e-2, time_limit, settings, polish=False)
+        finally:
+            global_search.INHERIT = saved
+        print(f"\n{label}, gap 5e-2, no flows, directions {'inherited' if inherit else 'not inherited'}: "
+              f"{outcome.boxes} boxes, {outcome.solves} centre solves, {outcome.seconds:.2f} s, proven {outcome.proven}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--time-limit", type=float, default=30.0)
     parser.add_argument("--quick", action="store_true", help="the first two cases only")
+    parser.add_argument("--radius", action="store_true", help="epsilon_l1 and max_normal_force (the radius bounds)")
     args = parser.parse_args()
+    if args.radius:
+        radius_main(args.time_limit, args.quick)
+        return
     settings = FlowSettings()
     cases = CASES[:2] if args.quick else CASES
     print("| case | gap | from | boxes | seconds | proven | time / multi-start | found (of 64) |")

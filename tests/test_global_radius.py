@@ -184,7 +184,10 @@ def test_the_box_bound_is_above_the_exact_radius_and_shrinks_with_the_box(index)
 @pytest.mark.parametrize("quality", ["epsilon_l1", "max_normal_force"])
 def test_two_soft_fingers_on_the_sphere_end_antipodal_and_dense_sampling_never_beats_the_bound(quality):
     problem = problem_of(SPHERE, 2, "sfce", quality)
-    outcome = run_global(problem, math.inf, None, 1e-3, 60.0, FlowSettings())
+    # g2's gap is relative (1e-2 of g2 = 10, about as fine as epsilon's absolute 1e-3 of 0.1);
+    # at 1e-3 it waits for a bracket that holds near the exactly antipodal grasp (docs/global.md)
+    gap = 1e-3 if quality == "epsilon_l1" else 1e-2
+    outcome = run_global(problem, math.inf, None, gap, 60.0, FlowSettings())
     assert outcome.proven and outcome.stopped == "gap"
     n = outcome.sample.normals
     # r(t) = 0.1 - 0.076 (pi - t)^2 near pi (sampled): a gap of 1e-3 allows |pi - t| <= 0.11
@@ -200,8 +203,8 @@ def test_two_soft_fingers_on_the_sphere_end_antipodal_and_dense_sampling_never_b
         assert 0.1 - 1e-3 <= record["lower"] <= r.max() == pytest.approx(0.1)  # mu_t / L, within the gap
     else:
         assert 1.0 / r.max() >= record["lower"]
-        assert 10.0 / (1 + 1e-3) <= 1.0 / r.max() <= record["upper"] <= 10.0 / (1 - 1e-3)
-    assert record["upper"] - record["lower"] <= 1e-3 * max(1.0, abs(record["upper"]))
+        assert 10.0 / (1 + 1e-3) <= 1.0 / r.max() <= record["upper"] <= 10.0 / (1 - gap)
+    assert record["upper"] - record["lower"] <= gap * max(1.0, abs(record["upper"]))
 
 
 def test_a_box_budget_ends_unproven_with_valid_bounds_around_the_symmetric_grasp():

@@ -33,8 +33,16 @@ MAX_GLOBAL_CONTACTS = 3
 BATCH = 64
 #: pruned boxes a result keeps (a uniform sample) for ``verify`` to re-check
 KEPT = 16
+#: children inherit their parent's bound directions (radius bounds; off: every box is solved, the
+#: benchmark's baseline)
+INHERIT = True
 #: the radius functions' search stops at this fraction of the job's gap (run_global)
 RADIUS_AIM = 0.5
+#: brackets of centres no better than the best value seen (tried for a tighter bracket) that may fail
+#: to tighten the incumbent by half the gap: this many, and one more per ``BOXES_PER_MISS`` boxes
+#: bounded (a bracket costs 20-400 ms, about a hundred boxes' bounds)
+MISSED_BRACKETS = 3
+BOXES_PER_MISS = 100
 #: largest number of boxes bounded in one run (memory: the open boxes are kept in a heap)
 MAX_BOXES = 2_000_000
 
@@ -171,7 +179,8 @@ class _Search:
         left_hi, right_lo = hi.copy(), lo.copy()
         left_hi[j] = middle
         right_lo[j] = middle
-        children = [Box(lo, left_hi, box.directions), Box(right_lo, hi, box.directions)]
+        inherited = box.directions if INHERIT else None
+        children = [Box(lo, left_hi, inherited), Box(right_lo, hi, inherited)]
         keep = self.domain.admissible(np.array([c.lo for c in children]), np.array([c.hi for c in children]))
         return [child for child, ok in zip(children, keep) if ok]
 
@@ -191,6 +200,8 @@ class _RadiusSearch(_Search):
         super().__init__(problem, domain, incumbent, settings, polish, bounds=RadiusBounds(problem.template, domain))
         self.objective = Objective(problem.quality.name)
         self.best_exact = incumbent  # the least exact (solver's, not certified) f seen
+        self.missed = 0  # brackets of centres (without a flow) that did not tighten the incumbent
+        self.bounded = 0  # boxes bounded so far
         self.gap = gap
         self.solves = 0
         self.brackets = 0
@@ -274,13 +285,17 @@ class _RadiusSearch(_Search):
         better = math.isfinite(values[best]) and values[best] < self.best_exact - margin
         # a centre no better than the best exact value may still have a tighter bracket than the
         # incumbent's: bracket it (no flow) when it could lower the certified value by half the gap
-        tighter = math.isfinite(values[best]) and values[best] < self.best - 0.5 * tolerance
+        self.bounded += B
+        tighter = (math.isfinite(values[best]) and values[best] < self.best - 0.5 * tolerance
+                   and self.missed < MISSED_BRACKETS + self.bounded // BOXES_PER_MISS)
         if better or tighter:
             sample, exact = samples[best], values[best]
             if better and self.polish:
                 sample, exact = self._flow_end(sample, exact)
             self.best_exact = min(self.best_exact, exact)
             value = self.certified(sample)
+            if not better:  # count the brackets of centres that did not tighten the incumbent
+                self.missed += not value < self.best - 0.5 * tolerance
             if value < self.best:
                 self.best = value
                 results[best] = Bound(float(lower[best]), value, sample)
