@@ -106,12 +106,23 @@ class ContactBehaviour(abc.ABC):
         (:mod:`graspplan.global_search.bounds`)."""
 
     @abc.abstractmethod
+    def dual_slice_parts(self, q, nu, spin, mu: float, torsion_mu: float):
+        """``(q . nu, v)`` with ``N*(q_t, spin) = |v|`` (v a list, empty for FPC) of one contact, for
+        ``q = a + b x p / L`` and ``spin = b . nu / L`` of a fixed direction ``d = (a, b)``
+        (``N*`` the dual elliptic norm), in ``+ - *`` only, on 3-lists of any numbers that have
+        them: the global search evaluates it on intervals for the certified bound of
+        ``epsilon_l1`` (:mod:`graspplan.global_search.radius`)."""
+
     def dual_slice_support(self, q, nu, spin, mu: float, torsion_mu: float):
-        """``raw_i = q . nu + N*(q_t, spin)`` of one contact (its slice support before ``max(0, .)``)
-        for ``q = a + b x p / L`` and ``spin = b . nu / L`` of a fixed direction ``d = (a, b)``,
-        ``N*`` the dual elliptic norm, in ``+ - *``, ``.square()`` and ``.sqrt()`` only, on 3-lists
-        of any numbers that have them: the global search evaluates it on intervals for the certified
-        bound of ``epsilon_l1`` (:mod:`graspplan.global_search.radius`)."""
+        """``raw_i = q . nu + N*(q_t, spin)``, contact i's slice support before ``max(0, .)``
+        (:meth:`dual_slice_parts`; ``.square()`` and ``.sqrt()`` of the numbers given)."""
+        along, vector = self.dual_slice_parts(q, nu, spin, mu, torsion_mu)
+        if not vector:
+            return along
+        total = vector[0].square()
+        for component in vector[1:]:
+            total = total + component.square()
+        return along + total.sqrt()
 
     # -- the cone in closed form (vectorised over a group of contacts of this model) -------------
     @abc.abstractmethod
@@ -226,8 +237,8 @@ class Frictionless(ContactBehaviour):
         turning = moment[0] * yt[0] + moment[1] * yt[1] + moment[2] * yt[2]
         return (1.0 - (along + turning * inverse)).square()
 
-    def dual_slice_support(self, q, nu, spin, mu, torsion_mu):
-        return q[0] * nu[0] + q[1] * nu[1] + q[2] * nu[2]
+    def dual_slice_parts(self, q, nu, spin, mu, torsion_mu):
+        return q[0] * nu[0] + q[1] * nu[1] + q[2] * nu[2], []
 
     def adjoint(self, C, c_xi, columns, p, nu, L):
         cf, ct = C[:3, columns[:, 0]].T, C[3:, columns[:, 0]].T
@@ -332,16 +343,14 @@ class _Lorentz(ContactBehaviour):
             term = term + ((nu[0] * yt[0] + nu[1] * yt[1] + nu[2] * yt[2]) * inverse).square()
         return term
 
-    def dual_slice_support(self, q, nu, spin, mu, torsion_mu):
-        # q_t = q - (q . nu) nu, a sum of squares (nonnegative on intervals too); N* = mu |q_t| for
-        # PCWF, sqrt(mu^2 |q_t|^2 + mu_t^2 spin^2) for SFCE (the friction factors multiply exactly)
+    def dual_slice_parts(self, q, nu, spin, mu, torsion_mu):
+        # q_t = q - (q . nu) nu; N* = |mu q_t| for PCWF, |(mu q_t, mu_t spin)| for SFCE (the
+        # friction factors multiply exactly)
         along = q[0] * nu[0] + q[1] * nu[1] + q[2] * nu[2]
-        tangential = [q[c] - along * nu[c] for c in range(3)]
-        if not self.torsion:
-            return along + (tangential[0].square() + tangential[1].square() + tangential[2].square()).sqrt() * mu
-        scaled = [t * mu for t in tangential]
-        dual = scaled[0].square() + scaled[1].square() + scaled[2].square() + (spin * torsion_mu).square()
-        return along + dual.sqrt()
+        vector = [(q[c] - along * nu[c]) * mu for c in range(3)]
+        if self.torsion:
+            vector.append(spin * torsion_mu)
+        return along, vector
 
     def adjoint(self, C, c_xi, columns, p, nu, L):
         ct = C[3:, columns[:, :3]].transpose(1, 2, 0)  # (kg, m, 3): row m the torque part of column (p x e_m)/L

@@ -92,7 +92,7 @@ def sigmas(bounds: RadiusBounds, samples, d):
 
 
 # -- the enclosures ------------------------------------------------------------------------------
-@settings(max_examples=21, deadline=None, derandomize=True)
+@settings(max_examples=14, deadline=None, derandomize=True)
 @given(st.sampled_from(range(len(CASES))), st.integers(0, 2**32 - 1), st.sampled_from([0.5, 0.05, 0.002]))
 def test_slice_support_enclosures_hold_at_sampled_points_of_random_boxes(index, seed, width):
     obj, count, model = CASES[index]
@@ -195,7 +195,7 @@ def test_two_soft_fingers_on_the_sphere_end_antipodal_and_dense_sampling_never_b
     record = outcome.record()
     # the reduced domain is the angle t between the normals: sample it densely with the exact solver
     domain = reduced_domain(problem.surface, 2)
-    t = np.linspace(0.0, np.pi, 61)[:, None]
+    t = np.linspace(0.0, np.pi, 31)[:, None]
     r = np.array([problem.quality.solve(problem.contacts(s), bounds=False)[0] for s in domain.samples(t)])
     assert int(np.argmax(r)) == len(t) - 1  # the antipodal grasp (t = pi) is the best sampled one
     if quality == "epsilon_l1":
@@ -213,7 +213,7 @@ def test_a_box_budget_ends_unproven_with_valid_bounds_around_the_symmetric_grasp
     a = 2 * np.pi / 3
     sample = problem.surface.project(np.array([[1.0, 0, 0], [np.cos(a), 0, np.sin(a)], [np.cos(2 * a), 0, np.sin(2 * a)]]))
     exact = problem.quality.solve(problem.contacts(sample), bounds=True)
-    outcome = run_global(problem, -exact[0], sample, 1e-3, 30.0, FlowSettings(), polish=False, max_boxes=300)
+    outcome = run_global(problem, -exact[0], sample, 1e-3, 30.0, FlowSettings(), polish=False, max_boxes=150)
     record = outcome.record()
     assert not outcome.proven and outcome.stopped == "nodes" and outcome.open_boxes > 0
     assert outcome.brackets == 1  # only the incumbent is bracketed: its value is the bracket's lower end

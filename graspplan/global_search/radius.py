@@ -58,6 +58,20 @@ def norm_lower(D: np.ndarray) -> np.ndarray:
     return total.sqrt().lo
 
 
+def _shares(dual: Dual, half: np.ndarray, P: int) -> np.ndarray:
+    """(P, d) ``max|G_j| h_j`` of a Dual's box rows (``inf`` where a derivative is unbounded)."""
+    slope = np.maximum(np.abs(dual.lo[:P, 1:]), np.abs(dual.hi[:P, 1:]))
+    with np.errstate(invalid="ignore"):
+        shares = np.where(half > 0, slope * half, 0.0)
+    return np.where(np.isnan(shares), np.inf, shares)
+
+
+def _spread(shares: np.ndarray) -> np.ndarray:
+    """The mean-value spread ``sum_j max|G_j| h_j``: the float sum of d terms, rounded up."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _up(shares.sum(axis=1) * (1.0 + 1e-14))
+
+
 class Objective:
     """The job's quality as a function of r, in the search's minimised form ``f``.
 
@@ -145,19 +159,35 @@ class RadiusBounds:
             q = [turned[c] * inverse + a[c] for c in range(3)]
             spin = (nu[0] * b[0] + nu[1] * b[1] + nu[2] * b[2]) * inverse
             behaviour = ContactModel(t.models[i]).behaviour
+            along, vector = behaviour.dual_slice_parts(q, nu, spin, float(t.mu[i]), float(t.torsion_mu[i]))
             raw = behaviour.dual_slice_support(q, nu, spin, float(t.mu[i]), float(t.torsion_mu[i]))
             natural = raw.hi[:P, 0]
-            slope = np.maximum(np.abs(raw.lo[:P, 1:]), np.abs(raw.hi[:P, 1:]))
-            with np.errstate(invalid="ignore"):
-                shares = np.where(half[owner] > 0, slope * half[owner], 0.0)
-                shares = np.where(np.isnan(shares), np.inf, shares)
-            spread = shares.sum(axis=1) * (1.0 + 1e-14)  # the float sum of d terms, rounded up
-            mean_value = np.nan_to_num(_up(raw.hi[P:, 0] + spread), nan=np.inf)
-            term = np.minimum(np.nan_to_num(natural, nan=np.inf), mean_value)
+            shares = _shares(raw, half[owner], P)
+            mean_value = _up(raw.hi[P:, 0] + _spread(shares))
+            # the norm's triangle inequality, where the root's derivative is unbounded (v near 0):
+            # raw <= along(c) + spread(along) + |v(c)| + |(spread(v_1), spread(v_2), ...)|
+            along_shares = _shares(along, half[owner], P)
+            lipschitz = _up(along.hi[P:, 0] + _spread(along_shares))
+            if vector:  # (huge spreads overflow to inf: still bounds)
+                at_centre = Interval(np.zeros(P))
+                moved = Interval(np.zeros(P))
+                component_shares = np.zeros_like(along_shares)
+                with np.errstate(over="ignore", invalid="ignore"):
+                    for v in vector:
+                        v_shares = _shares(v, half[owner], P)
+                        component_shares = component_shares + v_shares
+                        at_centre = at_centre + Interval(np.maximum(np.abs(v.lo[P:, 0]), np.abs(v.hi[P:, 0]))).square()
+                        moved = moved + Interval(_spread(v_shares)).square()
+                    lipschitz = _up(_up(lipschitz + at_centre.sqrt().hi) + moved.sqrt().hi)
+                # where the root's derivative is unbounded, split by the parts' shares instead
+                shares = np.where(np.isfinite(shares), shares, along_shares + component_shares)
+            lipschitz = np.nan_to_num(lipschitz, nan=np.inf)
+            mean_value = np.nan_to_num(mean_value, nan=np.inf)
+            term = np.minimum(np.minimum(np.nan_to_num(natural, nan=np.inf), mean_value), lipschitz)
             larger = term > best
             best = np.where(larger, term, best)
             best_shares = np.where(larger[:, None], shares, best_shares)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             pair = _up(np.maximum(best, 0.0) / norm_lower(D))
         pair = np.where(np.isnan(pair), np.inf, pair)
         U = np.full(B, np.inf)

@@ -219,7 +219,9 @@ class _RadiusSearch(_Search):
         except SolverError:
             return math.nan, None
         direction = np.asarray(worst.direction, dtype=float)
-        return float(r), (direction if np.all(np.isfinite(direction)) and np.any(direction) else None)
+        if not (np.all(np.isfinite(direction)) and np.any(direction)):
+            return float(r), None
+        return float(r), direction
 
     def certified(self, sample) -> float:
         """f's certified upper bound at a grasp, from its radius bracket's lower end (``inf`` when
@@ -279,7 +281,7 @@ class _RadiusSearch(_Search):
         results = [Bound(float(lower[b])) for b in range(B)]
         best = int(np.argmin(values))
         # promising: the centre's exact value beats the best exact value seen (the certified
-        # incumbent is below its exact value by its bracket's width: comparing with it would
+        # incumbent's f is above its exact one by its bracket's width: comparing with it would
         # start a flow at nearly every centre near the optimum)
         margin = 1e-9 * max(1.0, abs(self.best_exact)) if math.isfinite(self.best_exact) else 0.0
         better = math.isfinite(values[best]) and values[best] < self.best_exact - margin
