@@ -93,14 +93,18 @@ def radius_main(time_limit: float, quick: bool) -> None:
         print(f"| {label} | | 64-start multi-start: {multistart:.1f} s | | | | | | |", flush=True)
     label, obj, count, model, quality = RADIUS_CASES[2]
     problem = problem_of(obj, count, model, quality)
+    a = 2 * math.pi / 3  # the symmetric grasp: three fingers 120 degrees apart on a great circle
+    sample = problem.surface.project(np.array([[1.0, 0, 0], [math.cos(a), 0, math.sin(a)], [math.cos(2 * a), 0, math.sin(2 * a)]]))
+    value = -problem.quality.solve(problem.contacts(sample))[0]
     for inherit in (True, False):
         saved, global_search.INHERIT = global_search.INHERIT, inherit
         try:
-            outcome = run_global(problem, math.inf, None, 5e-2, time_limit, settings, polish=False)
+            outcome = run_global(problem, value, sample, 5e-2, time_limit, settings, polish=False)
         finally:
             global_search.INHERIT = saved
-        print(f"\n{label}, gap 5e-2, no flows, directions {'inherited' if inherit else 'not inherited'}: "
-              f"{outcome.boxes} boxes, {outcome.solves} centre solves, {outcome.seconds:.2f} s, proven {outcome.proven}", flush=True)
+        print(f"\n{label}, from the symmetric grasp, gap 5e-2, no flows, directions "
+              f"{'inherited' if inherit else 'not inherited'}: {outcome.boxes} boxes, {outcome.solves} centre solves, "
+              f"{outcome.seconds:.2f} s, proven {outcome.proven}", flush=True)
 
 
 def main() -> None:
