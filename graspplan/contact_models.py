@@ -107,22 +107,9 @@ class ContactBehaviour(abc.ABC):
 
     @abc.abstractmethod
     def dual_slice_parts(self, q, nu, spin, mu: float, torsion_mu: float):
-        """``(q . nu, v)`` with ``N*(q_t, spin) = |v|`` (v a list, empty for FPC) of one contact, for
-        ``q = a + b x p / L`` and ``spin = b . nu / L`` of a fixed direction ``d = (a, b)``
-        (``N*`` the dual elliptic norm), in ``+ - *`` only, on 3-lists of any numbers that have
-        them: the global search evaluates it on intervals for the certified bound of
-        ``epsilon_l1`` (:mod:`graspplan.global_search.radius`)."""
-
-    def dual_slice_support(self, q, nu, spin, mu: float, torsion_mu: float):
-        """``raw_i = q . nu + N*(q_t, spin)``, contact i's slice support before ``max(0, .)``
-        (:meth:`dual_slice_parts`; ``.square()`` and ``.sqrt()`` of the numbers given)."""
-        along, vector = self.dual_slice_parts(q, nu, spin, mu, torsion_mu)
-        if not vector:
-            return along
-        total = vector[0].square()
-        for component in vector[1:]:
-            total = total + component.square()
-        return along + total.sqrt()
+        """``(q . nu, v)`` with ``|v| = N*(q_t, spin)`` the dual elliptic norm (v empty for FPC): the
+        slice support before ``max(0, .)`` is ``q . nu + |v|`` for ``q = a + b x p / L``, ``spin =
+        b . nu / L`` of a direction ``(a, b)``; ``+ - *`` only (intervals: global_search/radius.py)."""
 
     # -- the cone in closed form (vectorised over a group of contacts of this model) -------------
     @abc.abstractmethod
@@ -344,13 +331,8 @@ class _Lorentz(ContactBehaviour):
         return term
 
     def dual_slice_parts(self, q, nu, spin, mu, torsion_mu):
-        # q_t = q - (q . nu) nu; N* = |mu q_t| for PCWF, |(mu q_t, mu_t spin)| for SFCE (the
-        # friction factors multiply exactly)
-        along = q[0] * nu[0] + q[1] * nu[1] + q[2] * nu[2]
-        vector = [(q[c] - along * nu[c]) * mu for c in range(3)]
-        if self.torsion:
-            vector.append(spin * torsion_mu)
-        return along, vector
+        along = q[0] * nu[0] + q[1] * nu[1] + q[2] * nu[2]  # N* = |mu q_t| (PCWF), |(mu q_t, mu_t spin)| (SFCE)
+        return along, [(q[c] - along * nu[c]) * mu for c in range(3)] + ([spin * torsion_mu] if self.torsion else [])
 
     def adjoint(self, C, c_xi, columns, p, nu, L):
         ct = C[3:, columns[:, :3]].transpose(1, 2, 0)  # (kg, m, 3): row m the torque part of column (p x e_m)/L

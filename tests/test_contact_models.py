@@ -237,9 +237,6 @@ class _Number(float):
 
     __rmul__ = __mul__
 
-    def sqrt(self):
-        return _Number(np.sqrt(float(self)))
-
 
 @pytest.mark.parametrize("model", ["fpc", "pcwf", "sfce"])
 def test_the_dual_residual_is_the_grasp_maps(model):
@@ -261,8 +258,8 @@ def test_the_dual_residual_is_the_grasp_maps(model):
 
 @pytest.mark.parametrize("model", ["fpc", "pcwf", "sfce"])
 def test_the_dual_slice_support_is_the_grasp_maps(model):
-    """raw_i = q . nu + N*(q_t, spin) from the model's closed form against ``G_i^T d`` and the
-    cones' slice support (another route: the stacked dual vector split by the model)."""
+    """raw_i = q . nu + |v| from the model's parts against ``G_i^T d`` and the cones' slice
+    support (another route: the stacked dual vector split by the model)."""
     contacts = contact_set(model, count=3, seed=9)
     rng = np.random.default_rng(10)
     behaviour = ContactModel(model).behaviour
@@ -273,6 +270,6 @@ def test_the_dual_slice_support_is_the_grasp_maps(model):
         for i in range(contacts.count):
             p, nu = contacts.points[i], -contacts.normals[i]
             q = d[:3] + np.cross(d[3:], p) * inverse
-            raw = behaviour.dual_slice_support([_Number(v) for v in q], [_Number(v) for v in nu],
-                                               _Number(d[3:] @ nu * inverse), contacts.mu[i], contacts.torsion_mu[i])
+            along, vector = behaviour.dual_slice_parts(list(q), list(nu), d[3:] @ nu * inverse, contacts.mu[i], contacts.torsion_mu[i])
+            raw = along + np.sqrt(sum(v * v for v in vector))
             assert max(float(raw), 0.0) == pytest.approx(expected[i], rel=1e-10, abs=1e-12)

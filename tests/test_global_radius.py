@@ -17,7 +17,7 @@ from graspplan.flow import FlowSettings
 from graspplan.global_check import check_global, check_pruned
 from graspplan.global_search.domain import reduced_domain
 from graspplan.global_search.intervals import cross3
-from graspplan.global_search.radius import AXES, Objective, RadiusBounds, attained, norm_lower
+from graspplan.global_search.radius import AXES, Objective, RadiusBounds, attained, norm_lower, slice_support_dual
 from graspplan.global_search.search import run_global
 from graspplan.optimize import run_job
 from graspplan.problem import build_problem
@@ -78,7 +78,7 @@ def raw_duals(bounds: RadiusBounds, lo, hi, d):
         nu = [-c for c in n]
         q = [x * inverse + a[c] for c, x in enumerate(cross3(b, p))]
         spin = (nu[0] * b[0] + nu[1] * b[1] + nu[2] * b[2]) * inverse
-        out.append(ContactModel(t.models[i]).behaviour.dual_slice_support(q, nu, spin, float(t.mu[i]), float(t.torsion_mu[i])))
+        out.append(slice_support_dual(*ContactModel(t.models[i]).behaviour.dual_slice_parts(q, nu, spin, float(t.mu[i]), float(t.torsion_mu[i]))))
     return out
 
 

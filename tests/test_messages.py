@@ -35,6 +35,17 @@ def test_a_key_like_none_lists_the_section_keys():
     )
 
 
+def test_an_unknown_key_with_a_bracket_is_named_not_taken_for_a_union_branch():
+    # pydantic names union branches with brackets; a user's key "[" (found by tests/test_fuzz_jobs.py)
+    # is still the unknown key, named in one line (it raised an IndexError)
+    data = sphere_job()
+    data["["] = None
+    assert message(data).startswith("job.yaml: [: unknown key (known keys: object, contacts,")
+    data = sphere_job()
+    data["search"] = {"a[1]": 3}
+    assert message(data).startswith("job.yaml: search.a[1]: unknown key")
+
+
 def test_an_unknown_surface_lists_the_surfaces_and_suggests_the_closest():
     data = sphere_job()
     data["object"] = {"spere": {"radius": 1.0}}

@@ -58,6 +58,17 @@ def norm_lower(D: np.ndarray) -> np.ndarray:
     return total.sqrt().lo
 
 
+def slice_support_dual(along, vector):
+    """``raw = along + |v|`` from :meth:`ContactBehaviour.dual_slice_parts` (numbers with
+    ``.square()`` and ``.sqrt()``: Duals here)."""
+    if not vector:
+        return along
+    total = vector[0].square()
+    for component in vector[1:]:
+        total = total + component.square()
+    return along + total.sqrt()
+
+
 def _shares(dual: Dual, half: np.ndarray, P: int) -> np.ndarray:
     """(P, d) ``max|G_j| h_j`` of a Dual's box rows (``inf`` where a derivative is unbounded)."""
     slope = np.maximum(np.abs(dual.lo[:P, 1:]), np.abs(dual.hi[:P, 1:]))
@@ -160,7 +171,7 @@ class RadiusBounds:
             spin = (nu[0] * b[0] + nu[1] * b[1] + nu[2] * b[2]) * inverse
             behaviour = ContactModel(t.models[i]).behaviour
             along, vector = behaviour.dual_slice_parts(q, nu, spin, float(t.mu[i]), float(t.torsion_mu[i]))
-            raw = behaviour.dual_slice_support(q, nu, spin, float(t.mu[i]), float(t.torsion_mu[i]))
+            raw = slice_support_dual(along, vector)
             natural = raw.hi[:P, 0]
             shares = _shares(raw, half[owner], P)
             mean_value = _up(raw.hi[P:, 0] + _spread(shares))

@@ -261,7 +261,9 @@ def spec_error(file, error: ValidationError) -> SpecError:
     path = key_path(first["loc"])
     kind = first["type"]
     if kind in ("unexpected_keyword_argument", "extra_forbidden"):
-        return SpecError(file, path, _unknown_key_message(first["loc"]))
+        # the unknown key is the location's last part, whatever it holds (a key "[" is not a branch)
+        prefix, key = key_path(first["loc"][:-1]), str(first["loc"][-1])
+        return SpecError(file, f"{prefix}.{key}" if prefix else key, _unknown_key_message(first["loc"]))
     if kind == "missing_argument" or kind == "missing":
         return SpecError(file, path, "required key is missing")
     message = first["msg"]
@@ -285,7 +287,7 @@ def _keys_only(loc) -> tuple:
 def _unknown_key_message(loc) -> str:
     """"unknown key (did you mean 'starts'?)"; under ``object`` the key names a surface, and the
     known surfaces are listed (docs/jobs.md)."""
-    path = _keys_only(loc)
+    path = _keys_only(loc[:-1]) + (str(loc[-1]),)
     allowed = keys_at(Job, path[:-1])
     if path[:-1] == ("object",):
         return unknown_key(path[-1], allowed, "surface", listed=True)
