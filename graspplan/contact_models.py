@@ -105,6 +105,12 @@ class ContactBehaviour(abc.ABC):
         search evaluates it on intervals for Problem 4's certified bound
         (:mod:`graspplan.global_search.bounds`)."""
 
+    @abc.abstractmethod
+    def dual_slice_parts(self, q, nu, spin, mu: float, torsion_mu: float):
+        """``(q . nu, v)`` with ``|v| = N*(q_t, spin)`` the dual elliptic norm (v empty for FPC): the
+        slice support before ``max(0, .)`` is ``q . nu + |v|`` for ``q = a + b x p / L``, ``spin =
+        b . nu / L`` of a direction ``(a, b)``; ``+ - *`` only (intervals: global_search/radius.py)."""
+
     # -- the cone in closed form (vectorised over a group of contacts of this model) -------------
     @abc.abstractmethod
     def split(self, blocks: np.ndarray, nu: np.ndarray):
@@ -218,6 +224,9 @@ class Frictionless(ContactBehaviour):
         turning = moment[0] * yt[0] + moment[1] * yt[1] + moment[2] * yt[2]
         return (1.0 - (along + turning * inverse)).square()
 
+    def dual_slice_parts(self, q, nu, spin, mu, torsion_mu):
+        return q[0] * nu[0] + q[1] * nu[1] + q[2] * nu[2], []
+
     def adjoint(self, C, c_xi, columns, p, nu, L):
         cf, ct = C[:3, columns[:, 0]].T, C[3:, columns[:, 0]].T
         # f = cf.nu + ct.(p x nu)/L; the xi entry is the constant 1: nothing to chain
@@ -320,6 +329,10 @@ class _Lorentz(ContactBehaviour):
         if self.torsion:
             term = term + ((nu[0] * yt[0] + nu[1] * yt[1] + nu[2] * yt[2]) * inverse).square()
         return term
+
+    def dual_slice_parts(self, q, nu, spin, mu, torsion_mu):
+        along = q[0] * nu[0] + q[1] * nu[1] + q[2] * nu[2]  # N* = |mu q_t| (PCWF), |(mu q_t, mu_t spin)| (SFCE)
+        return along, [(q[c] - along * nu[c]) * mu for c in range(3)] + ([spin * torsion_mu] if self.torsion else [])
 
     def adjoint(self, C, c_xi, columns, p, nu, L):
         ct = C[3:, columns[:, :3]].transpose(1, 2, 0)  # (kg, m, 3): row m the torque part of column (p x e_m)/L
