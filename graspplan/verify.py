@@ -581,5 +581,7 @@ def verify_result(data: dict, tolerances: Tolerances = DEFAULT, objects: ObjectC
         failure = check_global(data) or check_pruned(data)
         if failure:
             return report.fail(failure)
-        report.skip("global.lower (only a sample of the branch and bound's boxes is kept)")
+        quality = (data["grasps"][0].get("quality") or {}) if data["grasps"] and isinstance(data["grasps"][0], dict) else {}
+        bound = "global.upper" if quality.get("sense") == "maximise" else "global.lower"  # the end every box holds up
+        report.skip(f"{bound} (only a sample of the branch and bound's boxes is kept)")
     return report

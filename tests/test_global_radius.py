@@ -236,6 +236,9 @@ def check_radius_document(document, quality):
     assert 0 < len(section["pruned"]) <= 16 and all("directions" in box and "radius" in box for box in section["pruned"])
     report = verify_result(document)
     assert report.ok, report.failure
+    # what rests on every box (not kept) is the end that is not attained, and verify names it
+    unchecked = "global.upper" if quality == "epsilon_l1" else "global.lower"
+    assert any(entry.startswith(unchecked + " ") for entry in report.not_checked), report.not_checked
     assert check_global(document) == "" and check_pruned(document) == ""
     key = "lower" if quality == "epsilon_l1" else "upper"
     tampered = json.loads(json.dumps(document))
