@@ -54,6 +54,27 @@ def test_the_main_job_compiles_nothing_and_says_nothing():
     assert compile_notice(load_job(ROOT / "configs" / "example5_symmetric.yaml")) is None
 
 
+def test_a_job_without_kernels_never_imports_numba():
+    """The epsilon metrics of a reported grasp, bracket included, on the reference path (what a g3
+    or fc_margin job computes) load no numba: its import and first use cost about a second of a
+    fresh process (docs/speed.md); a compiled support function does load it."""
+    code = (
+        "import sys, numpy as np\n"
+        "from graspplan.analysis import analyse\n"
+        "from graspplan.contacts import ContactSet\n"
+        "from graspplan.quality import base\n"
+        "base.names()\n"
+        "u = np.array([[1.0, 0, 0], [-0.5, 0.8660254, 0], [-0.5, -0.8660254, 0]])\n"
+        "report = analyse(ContactSet.uniform(u, u, 'pcwf', 0.5), compiled=False)\n"
+        "assert report.metrics['epsilon_l1'] > 0 and report.force_closure, report.metrics\n"
+        "assert 'numba' not in sys.modules\n"
+        "from graspplan.quality.epsilon.support_function import Budget, SupportFunction\n"
+        "SupportFunction(ContactSet.uniform(u, u, 'pcwf', 0.5), Budget.L2).values(np.eye(6))\n"
+        "assert 'numba' in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
 def test_a_cold_cache_is_announced_once_on_stderr(tmp_path, monkeypatch):
     """A g2 job whose kernels are not cached says so in one line on stderr, before any work (the
     notice reads the cache's indexes; here they are made to look empty)."""

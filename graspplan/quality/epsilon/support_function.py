@@ -24,7 +24,6 @@ import numpy as np
 from ...cones import project
 from ...contacts import ContactSet, grasp_map
 from ...vectors import tangent_bases
-from . import kernels
 
 
 class Budget(str, enum.Enum):
@@ -131,6 +130,8 @@ class SupportFunction:
         D = np.atleast_2d(D)
         if self.budget is Budget.L2:
             if self._l2_codes is not None:
+                from . import kernels  # numba: only a compiled support function loads it
+
                 nu, offsets = self._l2_frame
                 return kernels.l2_values(self.G, nu, self.contacts.mu, self._l2_codes, offsets, np.ascontiguousarray(D, dtype=float))
             return np.linalg.norm(project(self.contacts, D @ self.G), axis=1)

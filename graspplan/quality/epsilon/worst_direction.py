@@ -37,7 +37,6 @@ import numpy as np
 from ...errors import SolverError
 from ...solvers.clarabel_adapter import ConicProblem
 from ...solvers.conic_form import NONNEG, SOC, ZERO
-from . import kernels
 from .support_function import Budget, SupportFunction
 
 
@@ -211,6 +210,8 @@ def kernel_data(support: SupportFunction) -> KernelData:
             m, c = support.B[i].shape
             B[i, :m, :c] = support.B[i]
             rows[i] = m
+        from . import kernels  # numba: imported by the compiled path only (g3 and metrics never load it)
+
         budget = kernels.L1 if support.budget is Budget.L1 else kernels.LINF
         offsets = np.asarray(support.contacts.offsets, dtype=np.int64)
         data = support.cache["kernel"] = KernelData(plane_data(support), normal_parts, B, rows, offsets, budget)
@@ -235,6 +236,8 @@ def _refine_compiled(support: SupportFunction, d0: np.ndarray, max_steps: int):
     """The compiled tangent-plane iteration; None where it failed (then the caller uses the
     reference path). Returns (value, direction, force, steps) like :func:`refine_reference`,
     the force being the last step's approximate dual (see :func:`refine`)."""
+    from . import kernels
+
     data = kernel_data(support)
     plane = data.plane
     status, value, direction, force, steps = kernels.refine(
@@ -251,6 +254,8 @@ def _newton_polish(support: SupportFunction, value, direction, force, steps):
     rounding and the exact maximising force; None where the polish fails its checks."""
     if support.budget is not Budget.L1 or value <= 0:
         return None
+    from . import kernels
+
     data = kernel_data(support)
     offsets = data.offsets
     k = support.contacts.count
@@ -299,6 +304,8 @@ def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, polish
 
 def _values(support: SupportFunction, directions: np.ndarray) -> np.ndarray:
     if _compiled(support):
+        from . import kernels
+
         return kernels.support_values(support.a, support.M, np.ascontiguousarray(directions), kernel_data(support).budget)
     return support.values(directions)
 
