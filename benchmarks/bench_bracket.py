@@ -11,6 +11,9 @@ Columns: median milliseconds (best of ``--repeats`` per grasp: the machine is sh
 worst relative width ``(upper - lower) / upper``, and the ratios new / old and new / qhull-8.
 Targets (issue 15): 3 contacts <= 5 ms, 4-7 contacts <= 15 ms, width <= 1e-3.
 
+With ``--hulls`` a table of the 3-contact inner polytope's hull: the facets enumerated
+(:func:`~graspplan.quality.epsilon.bracket.inscribed_polytope`) beside Qhull on the same points.
+
 With ``--examples`` a second table: the paper's Examples 1-3 from their starts, one start each,
 whole (``stats.seconds``, certification included), and at the reported grasp the recheck now
 (``polytope_search``) beside the former one (the full bracket's search), and the analysis of every
@@ -26,7 +29,10 @@ import time
 import numpy as np
 
 from graspplan.contacts import ContactSet
-from graspplan.quality.epsilon.bracket import _search_from_facets, bracket, inradius, polytope_search, pyramid_epsilon, pyramid_wrenches
+from graspplan.quality.epsilon.bracket import (
+    _search_from_facets, _tangential_forces, bracket, inradius, inscribed_polytope, polytope_search, pyramid_epsilon,
+    pyramid_wrenches,
+)  # fmt: skip
 from graspplan.quality.epsilon.support_function import SupportFunction
 from graspplan.quality.epsilon.worst_direction import worst_direction
 from graspplan.surfaces import Ellipsoid
@@ -97,12 +103,33 @@ def examples_table(repeats):
         print(f"{name:>34}{whole:>10.3f}{recheck:>11.3f}{former:>10.3f}{analysis:>12.3f}")
 
 
+def hulls_table(grasps, repeats):
+    """Three PCWF contacts: the inner polytope's facets enumerated (``inscribed_polytope``) beside
+    Qhull on the same points, for the bracket's two polytopes (32 uniform edges; 5 edges focused
+    3 levels), and the largest difference of the inradius."""
+    print("\nthree contacts, the inner polytope's hull: enumerated facets beside Qhull (median ms, ratio; |radius difference|)")
+    header = ["polytope", "enumerated ms", "qhull ms", "enum/qhull", "max |dr|"]
+    print("".join(f"{h:>16}" for h in header))
+    for name, edges, levels, focused in (("32 uniform", 32, 12, False), ("5 + 3 focused", 5, 3, True)):
+        rows = []
+        for contacts in grasps:
+            support = SupportFunction(contacts, "l1")
+            focus = _tangential_forces(support, worst_direction(support).force) if focused else None
+            enumerated, (_, radius, _) = best_of(repeats, lambda: inscribed_polytope(contacts, edges, focus=focus, levels=levels))
+            qhull, (reference, _) = best_of(repeats, lambda: inradius(pyramid_wrenches(contacts, edges, focus=focus, levels=levels)))
+            rows.append((enumerated, qhull, abs(radius - reference)))
+        a = np.array(rows)
+        print(f"{name:>16}{np.median(a[:, 0]) * 1e3:>16.3g}{np.median(a[:, 1]) * 1e3:>16.3g}"
+              f"{np.median(a[:, 0] / a[:, 1]):>16.3g}{a[:, 2].max():>16.2e}")  # fmt: skip
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--grasps", type=int, default=8)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--mu", type=float, default=0.6)
     parser.add_argument("--examples", action="store_true", help="also the paper's Examples 1-3, whole and in parts")
+    parser.add_argument("--hulls", action="store_true", help="also the 3-contact inner polytope: enumerated facets beside Qhull")
     args = parser.parse_args()
     rng = np.random.default_rng(15)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; mu = {args.mu}; {args.grasps} grasps per row")
@@ -123,6 +150,8 @@ def main():
         cells = [count, median[0] * 1e3, median[1] * 1e3, median[2], a[:, 2].max(), median[3] * 1e3, median[4], median[5] * 1e3,
                  np.median(a[:, 1] / a[:, 3]), np.median(a[:, 1] / a[:, 5])]  # fmt: skip
         print(f"{cells[0]:>12}" + "".join(f"{c:>12.3g}" for c in cells[1:]))
+    if args.hulls:
+        hulls_table(closed_grasps(3, args.grasps, np.random.default_rng(16), args.mu), args.repeats)
     if args.examples:
         examples_table(args.repeats)
 

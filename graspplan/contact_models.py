@@ -189,6 +189,11 @@ class ContactBehaviour(abc.ABC):
         (``basis`` (3, 2) tangents, ``angles`` the uniform edge angles, ``focus`` (3,) a tangential
         direction to refine the edges around, where the model does)."""
 
+    def inscribed_polygon(self, nu, basis, mu, angles, focus=None, edges: int = 8, levels: int = 12):
+        """Where :meth:`pyramid_forces` are a planar polygon ``c + cos t u + sin t v`` (PCWF): forces
+        ``(c (size,), (u, v) (2, size), t (m,))``; None for the other models (a point, a torsion)."""
+        return None
+
 
 # -- the three models -----------------------------------------------------------------------------
 class Frictionless(ContactBehaviour):
@@ -443,12 +448,16 @@ class PointWithFriction(_Lorentz):
     def _axis_weight(self, mu):
         return 1.0 + mu * mu
 
-    def pyramid_forces(self, nu, basis, mu, torsion_mu, angles, focus=None, edges=8, levels=12):
+    def inscribed_polygon(self, nu, basis, mu, angles, focus=None, edges=8, levels=12):
         if focus is not None and np.linalg.norm(focus @ basis) > 0:
             # an adaptive inscribed polygon: edges at theta* +- (pi / m) 2^-j around the focus
             centre = float(np.arctan2(focus @ basis[:, 1], focus @ basis[:, 0]))
             steps = (np.pi / edges) * 0.5 ** np.arange(1, levels + 1)
             angles = np.concatenate([angles, [centre], centre + steps, centre - steps])
+        return nu, mu * basis.T, np.asarray(angles, dtype=float)
+
+    def pyramid_forces(self, nu, basis, mu, torsion_mu, angles, focus=None, edges=8, levels=12):
+        angles = self.inscribed_polygon(nu, basis, mu, angles, focus, edges, levels)[2]
         return [nu + mu * (np.cos(angle) * basis[:, 0] + np.sin(angle) * basis[:, 1]) for angle in angles]
 
 

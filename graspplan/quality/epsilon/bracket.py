@@ -21,6 +21,7 @@ import numpy as np
 from ...contact_models import groups
 from ...contacts import ContactSet, grasp_map
 from ...vectors import tangent_bases
+from .polygon_hull import polygon_facets
 from .support_function import Budget, SupportFunction
 from .worst_direction import WorstDirection, refine, seed_directions
 
@@ -45,6 +46,37 @@ def inradius(points: np.ndarray):
         return 0.0, None
     offsets = hull.equations[:, -1]  # facets n . x + offset <= 0 with unit n
     return max(0.0, float(np.min(-offsets))), hull
+
+
+def inscribed_polytope(contacts: ContactSet, edges: int, focus: np.ndarray | None = None, levels: int = 12):
+    """The wrenches (m, 6) of :func:`pyramid_wrenches` and their hull's facets: enumerated for three
+    contacts whose inscribed polygons are planar (PCWF: :func:`polygon_facets`, 3-10 times faster
+    than Qhull on the 96 points of 32-gons), else, or where the enumeration cannot vouch for every
+    facet, Qhull. Returns ``(wrenches, radius, hull)`` like :func:`inradius` (the wrenches in
+    another order, duplicates dropped, when enumerated)."""
+    if contacts.count == 3:
+        G = grasp_map(contacts)
+        offsets = contacts.offsets
+        nu = -contacts.normals
+        bases = tangent_bases(nu)
+        uniform = 2.0 * np.pi * np.arange(edges) / edges
+        centres, axes, angles = [], [], []
+        for i, model in enumerate(contacts.models):
+            polygon = model.behaviour.inscribed_polygon(
+                nu[i], bases[i], contacts.mu[i], uniform, None if focus is None else focus[i], edges, levels
+            )
+            if polygon is None:
+                break
+            block = G[:, offsets[i] : offsets[i + 1]]  # forces to wrenches
+            centres.append(block @ polygon[0])
+            axes.append(polygon[1] @ block.T)
+            angles.append(polygon[2])
+        else:
+            points, facets = polygon_facets(np.array(centres), np.array(axes), angles)
+            if facets is not None:
+                return points, max(0.0, float(np.min(-facets.equations[:, -1]))), facets
+    wrenches = pyramid_wrenches(contacts, edges, focus=focus, levels=levels)
+    return (wrenches, *inradius(wrenches))
 
 
 @dataclass(frozen=True)
@@ -166,9 +198,8 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
         edges, levels, focused = stages[stage]
         rounds += 1
         focus = _tangential_forces(support, worst.force) if focused else None
-        wrenches = pyramid_wrenches(support.contacts, edges, focus=focus, levels=max(levels, 1))
+        wrenches, radius, hull = inscribed_polytope(support.contacts, edges, focus=focus, levels=max(levels, 1))
         scale = float(np.max(np.linalg.norm(wrenches, axis=1)))
-        radius, hull = inradius(wrenches)
         if radius - 1e-12 * scale > lower:
             lower, points = radius - 1e-12 * scale, len(wrenches)
         if hull is not None and not searched:
@@ -197,7 +228,7 @@ def polytope_search(support: SupportFunction, worst: WorstDirection) -> WorstDir
     the same worst direction as 12 rounds, in a tenth of the time)."""
     if worst.value > 0 and support.budget is Budget.L1 and all(m.behaviour.l1_pyramid for m in support.contacts.models):
         edges, levels = FOCUS_STAGES[0]
-        hull = inradius(pyramid_wrenches(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels))[1]
+        hull = inscribed_polytope(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels)[2]
         return worst if hull is None else _search_from_facets(support, worst, hull)
     return bracket(support, worst, max_rounds=RECHECK_ROUNDS).worst
 

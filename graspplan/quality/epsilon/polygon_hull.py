@@ -1,0 +1,189 @@
+"""Facets of the convex hull of three planar polygons in R^6, by enumeration (the L1 bracket's
+inner polytope for three PCWF contacts, without Qhull).
+
+The L1 bracket's inner polytope is ``conv(P_0 ∪ P_1 ∪ P_2)``, each ``P_i`` the wrenches of a polygon
+inscribed in contact i's unit-normal-force slice: a convex polygon in a 2-D affine plane of R^6.
+A facet's hyperplane meets each ``P_i`` in a face of it (nothing, a vertex, an edge, or the whole
+polygon: 0, 1, 2 or 3 affinely independent points) and holds 6 affinely independent points, so
+the counts are a permutation of (2, 2, 2), (3, 2, 1) or (3, 3, 0) when the points are in general
+position; for point contacts with friction the (3, 3, 0) hyperplanes pass through the origin
+(:func:`_through_origin`), so with the origin inside they are never facets. Every other combination
+is a candidate hyperplane (for 32-gons about 39,000 of them, each
+from 6 x 6 algebra done in batches); a candidate is a facet when every point lies on its side of it.
+
+Why no facet is missed: a facet through more points than its combination (a hyperplane through 7
+or more of them, as symmetric grasps can give) still contains a combination of counts (2, 2, 2) or
+(3, 2, 1), whose hyperplane is its own: the facet is found, perhaps more than once. That needs
+every combination's points to be linearly independent (the hyperplane unique and not through the
+origin); where one is not, and where the origin is not strictly inside the hull (a candidate with
+every point on the far side), :func:`polygon_facets` returns None and the caller runs Qhull. A
+candidate accepted within the rounding tolerance that is not quite a facet can only lower the
+minimum distance: the inradius stays a lower bound. Measured beside Qhull in
+``benchmarks/bench_bracket.py`` and tested against it (the same nearest facets, the same inradius).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: a point within this fraction of ``|p| |n|`` of a candidate's hyperplane counts as on it
+ON_PLANE = 1e-9
+#: the smallest singular value (relative) of a combination's points for its hyperplane to be used
+#: (a hyperplane then has a relative error of about 1e-8 at worst, the facets of a grasp's polytope
+#: about 1e-15: the inradius agrees with Qhull's to 1e-15 in tests/test_bracket.py)
+SINGULAR = 1e-8
+
+
+
+class Facets:
+    """Hyperplanes of a hull's facets in Qhull's form: ``equations`` (f, 7), rows ``(n, offset)``
+    with ``n`` a unit outward normal and ``n . x + offset <= 0`` on the hull."""
+
+    def __init__(self, equations: np.ndarray):
+        self.equations = equations
+
+
+def _null(points: np.ndarray):
+    """For stacks of linearly independent rows ``points`` (s, r, 6): the minimum-norm ``n0`` (s, 6)
+    with ``points @ n0 = 1`` and an orthonormal basis (s, 6, 6 - r) of the rest; None if some
+    stack is nearly dependent."""
+    u, sigma, vt = np.linalg.svd(points, full_matrices=True)
+    if not np.all(sigma[:, -1] > SINGULAR * sigma[:, 0]):
+        return None
+    r = points.shape[1]
+    n0 = np.einsum("sji,sj->si", vt[:, :r, :], np.einsum("sij,si->sj", u, np.ones(points.shape[:2])) / sigma)
+    return n0, vt[:, r:, :].transpose(0, 2, 1)
+
+
+def _edges(count: int) -> np.ndarray:
+    first = np.arange(count)
+    return np.stack([first, (first + 1) % count], axis=1)
+
+
+def _edge_edge_edge(polygons):
+    """Hyperplanes ``n . x = 1`` through an edge of each polygon: (m0 m1 m2, 6), or None."""
+    P0, P1, P2 = polygons
+    e0, e1, e2 = _edges(len(P0)), _edges(len(P1)), _edges(len(P2))
+    m0, m1 = len(e0), len(e1)
+    four = np.concatenate([np.broadcast_to(P0[e0][:, None], (m0, m1, 2, 6)), np.broadcast_to(P1[e1][None, :], (m0, m1, 2, 6))],
+                          axis=2).reshape(-1, 4, 6)  # (m0 m1, 4, 6)  # fmt: skip
+    found = _null(four)
+    if found is None:
+        return None
+    n0, basis = found  # (s, 6), (s, 6, 2)
+    a = 1.0 - n0 @ P2.T  # (s, m2): what the null part must add at each vertex of P2
+    b = np.einsum("mc,sck->smk", P2, basis)  # (s, m2, 2)
+    j, k = e2[:, 0], e2[:, 1]
+    det = b[:, j, 0] * b[:, k, 1] - b[:, j, 1] * b[:, k, 0]  # (s, m2)
+    size = np.linalg.norm(b[:, j], axis=2) * np.linalg.norm(b[:, k], axis=2)
+    if not np.all(np.abs(det) > SINGULAR * size):
+        return None
+    c0 = (a[:, j] * b[:, k, 1] - a[:, k] * b[:, j, 1]) / det
+    c1 = (b[:, j, 0] * a[:, k] - b[:, k, 0] * a[:, j]) / det
+    normals = n0[:, None, :] + basis[:, None, :, 0] * c0[..., None] + basis[:, None, :, 1] * c1[..., None]
+    return normals.reshape(-1, 6)
+
+
+def _corners(polygon: np.ndarray) -> np.ndarray:
+    """Three vertices of a polygon spread around it (they span its plane)."""
+    m = len(polygon)
+    return polygon[[0, m // 3, (2 * m) // 3]]
+
+
+def _polygon_edge_vertex(whole, edged, vertices):
+    """Hyperplanes through polygon ``whole``, an edge of ``edged`` and a vertex of ``vertices``."""
+    corners = _corners(whole)
+    edges = edged[_edges(len(edged))]  # (ma, 2, 6)
+    five = np.concatenate([np.broadcast_to(corners, (len(edges), 3, 6)), edges], axis=1)
+    found = _null(five)
+    if found is None:
+        return None
+    n0, basis = found  # (ma, 6), (ma, 6, 1)
+    a = 1.0 - n0 @ vertices.T  # (ma, mb)
+    b = np.einsum("mc,sc->sm", vertices, basis[:, :, 0])
+    if not np.all(np.abs(b) > SINGULAR * np.linalg.norm(vertices, axis=1)[None, :]):
+        return None
+    return (n0[:, None, :] + (a / b)[..., None] * basis[:, None, :, 0]).reshape(-1, 6)
+
+
+def _through_origin(first, second, points):
+    """Whether the hyperplane holding two whole polygons supports the hull: None when it cannot
+    be decided (the two planes do not span a hyperplane), else True or False.
+
+    The six points of two PCWF polygons span only the wrenches of two point contacts, a space of
+    rank 5 (no force at two points has a moment about the line through them), so that hyperplane
+    passes through the origin: a (3, 3, 0) facet puts the origin on the hull's boundary."""
+    sigma, vt = np.linalg.svd(np.concatenate([_corners(first), _corners(second)]))[1:]
+    if not sigma[-2] > SINGULAR * sigma[0]:
+        return None
+    values = points @ vt[-1]
+    reach = np.linalg.norm(points, axis=1).max()
+    if not sigma[-1] <= SINGULAR * sigma[0]:
+        return None  # not through the origin: not the two point contacts assumed
+    return bool(values.max() <= ON_PLANE * reach or values.min() >= -ON_PLANE * reach)
+
+
+def _extremes(normals, centre, axes, angles, vertices):
+    """For each hyperplane ``n . x = 1`` (c, 6), the largest and smallest ``n . p`` over the
+    vertices ``p(t_j) = centre + cos t_j axes[0] + sin t_j axes[1]`` (angles sorted in [0, 2 pi)).
+
+    ``n . p(t)`` is a sinusoid ``A + R cos(t - phi)``: its largest sample is at the vertex nearest
+    to ``phi`` in angle, one of the two around it, and its smallest around ``phi + pi``. Only
+    those four are evaluated (on the vertices themselves), not every vertex."""
+    phase = np.arctan2(normals @ axes[1], normals @ axes[0])
+    count = len(angles)
+    out = []
+    for target in (phase, phase + np.pi):
+        after = np.searchsorted(angles, np.mod(target, 2.0 * np.pi)) % count
+        pair = np.stack([after, (after - 1) % count], axis=1)  # (c, 2) the vertices around it
+        out.append(np.einsum("ck,cjk->cj", normals, vertices[pair]))
+    return out[0].max(axis=1), out[1].min(axis=1)
+
+
+def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
+    """The facets of ``conv(P_0 ∪ P_1 ∪ P_2)`` in R^6, ``P_i`` the convex polygon with vertices
+    ``centres[i] + cos t axes[i, 0] + sin t axes[i, 1]`` for t in ``angles[i]`` (the inscribed
+    polygon of a point contact with friction: its wrenches, ``axes`` independent).
+
+    Returns ``(points, facets)``: the vertices (m, 6), polygon by polygon in angle order, and
+    :class:`Facets` (Qhull's equations; a facet through more than 6 points may be listed more
+    than once), or None when the enumeration cannot vouch for every facet (some combination of
+    points nearly linearly dependent, or the origin not strictly inside the hull): then Qhull."""
+    centres, axes = np.asarray(centres, dtype=float), np.asarray(axes, dtype=float)
+    polygons, sorted_angles = [], []
+    for i in range(len(centres)):
+        t = np.unique(np.mod(np.asarray(angles[i], dtype=float), 2.0 * np.pi))
+        t = t[np.concatenate([[True], np.diff(t) > 1e-12])]
+        if len(t) > 1 and t[-1] - t[0] > 2.0 * np.pi - 1e-12:
+            t = t[:-1]  # the same angle either side of 0
+        sorted_angles.append(t)
+        polygons.append(centres[i] + np.cos(t)[:, None] * axes[i, 0] + np.sin(t)[:, None] * axes[i, 1])
+    points = np.vstack(polygons)
+    if len(polygons) != 3 or any(len(p) < 3 for p in polygons):
+        return points, None
+    for first, second in ((0, 1), (0, 2), (1, 2)):
+        if _through_origin(polygons[first], polygons[second], points) is not False:
+            return points, None  # the origin on the boundary (radius 0), or undecided: Qhull
+    blocks = [_edge_edge_edge(polygons)]
+    for whole in range(3):
+        a, b = [i for i in range(3) if i != whole]
+        blocks += [_polygon_edge_vertex(polygons[whole], polygons[a], polygons[b]),
+                   _polygon_edge_vertex(polygons[whole], polygons[b], polygons[a])]  # fmt: skip
+    if any(block is None for block in blocks):
+        return points, None
+    normals = np.vstack(blocks)  # every hyperplane n . x = 1 of a combination
+    if not np.all(np.isfinite(normals)):
+        return points, None
+    lengths = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    tolerance = ON_PLANE * np.sqrt(np.einsum("ij,ij->i", points, points).max()) * lengths  # of n . p, per candidate
+    highest = np.full(len(normals), -np.inf)
+    lowest = np.full(len(normals), np.inf)
+    for i in range(3):
+        high, low = _extremes(normals, centres[i], axes[i], sorted_angles[i], polygons[i])
+        highest, lowest = np.maximum(highest, high), np.minimum(lowest, low)
+    if np.any(lowest >= 1.0 - tolerance):
+        return points, None  # a facet with the origin on its far side (or on it): not inside, Qhull says 0
+    kept = np.flatnonzero(highest <= 1.0 + tolerance)
+    if len(kept) == 0:
+        return points, None
+    return points, Facets(np.hstack([normals[kept] / lengths[kept, None], -1.0 / lengths[kept, None]]))
