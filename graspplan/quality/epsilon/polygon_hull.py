@@ -71,7 +71,7 @@ def _edge_edge_edge(polygons):
     if found is None:
         return None
     n0, basis = found  # (s, 6), (s, 6, 2)
-    a = 1.0 - n0 @ P2.T  # (s, m2): what the null part must add at each vertex of P2
+    a = 1.0 - np.einsum("sk,mk->sm", n0, P2)  # (s, m2): what the null part must add at each vertex of P2
     b = np.einsum("mc,sck->smk", P2, basis)  # (s, m2, 2)
     j, k = e2[:, 0], e2[:, 1]
     det = b[:, j, 0] * b[:, k, 1] - b[:, j, 1] * b[:, k, 0]  # (s, m2)
@@ -90,54 +90,77 @@ def _corners(polygon: np.ndarray) -> np.ndarray:
     return polygon[[0, m // 3, (2 * m) // 3]]
 
 
-def _polygon_edge_vertex(whole, edged, vertices):
-    """Hyperplanes through polygon ``whole``, an edge of ``edged`` and a vertex of ``vertices``."""
-    corners = _corners(whole)
-    edges = edged[_edges(len(edged))]  # (ma, 2, 6)
-    five = np.concatenate([np.broadcast_to(corners, (len(edges), 3, 6)), edges], axis=1)
+#: the (whole polygon, edged polygon, vertex polygon) orders of the (3, 2, 1) combinations
+_ORDERS = tuple((w, a, b) for w in range(3) for a in range(3) for b in range(3) if len({w, a, b}) == 3)
+
+
+def _polygon_edge_vertex(polygons):
+    """Hyperplanes through a whole polygon, an edge of another and a vertex of the third, every
+    order of the three (one batched null-space computation for all)."""
+    five = np.concatenate([
+        np.concatenate([np.broadcast_to(_corners(polygons[w]), (len(polygons[a]), 3, 6)), polygons[a][_edges(len(polygons[a]))]], axis=1)
+        for w, a, _ in _ORDERS
+    ])  # fmt: skip
     found = _null(five)
     if found is None:
         return None
-    n0, basis = found  # (ma, 6), (ma, 6, 1)
-    a = 1.0 - n0 @ vertices.T  # (ma, mb)
-    b = np.einsum("mc,sc->sm", vertices, basis[:, :, 0])
-    if not np.all(np.abs(b) > SINGULAR * np.linalg.norm(vertices, axis=1)[None, :]):
-        return None
-    return (n0[:, None, :] + (a / b)[..., None] * basis[:, None, :, 0]).reshape(-1, 6)
+    n0, basis = found  # (s, 6), (s, 6, 1)
+    out, start = [], 0
+    for _, a, b in _ORDERS:
+        stop = start + len(polygons[a])
+        vertices = polygons[b]
+        offsets = 1.0 - n0[start:stop] @ vertices.T  # (ma, mb)
+        along = basis[start:stop, :, 0] @ vertices.T
+        if not np.all(np.abs(along) > SINGULAR * np.linalg.norm(vertices, axis=1)[None, :]):
+            return None
+        out.append((n0[start:stop, None, :] + (offsets / along)[..., None] * basis[start:stop, None, :, 0]).reshape(-1, 6))
+        start = stop
+    return np.vstack(out)
 
 
-def _through_origin(first, second, points):
-    """Whether the hyperplane holding two whole polygons supports the hull: None when it cannot
-    be decided (the two planes do not span a hyperplane), else True or False.
+def _through_origin(polygons, points):
+    """Whether a hyperplane holding two whole polygons supports the hull: None when it cannot be
+    decided (two planes that do not span a hyperplane through the origin), else True or False.
 
     The six points of two PCWF polygons span only the wrenches of two point contacts, a space of
     rank 5 (no force at two points has a moment about the line through them), so that hyperplane
     passes through the origin: a (3, 3, 0) facet puts the origin on the hull's boundary."""
-    sigma, vt = np.linalg.svd(np.concatenate([_corners(first), _corners(second)]))[1:]
-    if not sigma[-2] > SINGULAR * sigma[0]:
+    pairs = np.array([np.concatenate([_corners(polygons[i]), _corners(polygons[j])]) for i, j in ((0, 1), (0, 2), (1, 2))])
+    sigma, vt = np.linalg.svd(pairs)[1:]
+    if not (np.all(sigma[:, -2] > SINGULAR * sigma[:, 0]) and np.all(sigma[:, -1] <= SINGULAR * sigma[:, 0])):
         return None
-    values = points @ vt[-1]
-    reach = np.linalg.norm(points, axis=1).max()
-    if not sigma[-1] <= SINGULAR * sigma[0]:
-        return None  # not through the origin: not the two point contacts assumed
-    return bool(values.max() <= ON_PLANE * reach or values.min() >= -ON_PLANE * reach)
+    values = points @ vt[:, -1].T  # (points, 3)
+    reach = ON_PLANE * np.linalg.norm(points, axis=1).max()
+    return bool(np.any((values.max(axis=0) <= reach) | (values.min(axis=0) >= -reach)))
 
 
-def _extremes(normals, centre, axes, angles, vertices):
+def _extremes(normals, centres, axes, angles):
     """For each hyperplane ``n . x = 1`` (c, 6), the largest and smallest ``n . p`` over the
-    vertices ``p(t_j) = centre + cos t_j axes[0] + sin t_j axes[1]`` (angles sorted in [0, 2 pi)).
+    vertices ``p(t_j) = centre_i + cos t_j axes_i[0] + sin t_j axes_i[1]`` of every polygon
+    (``angles[i]`` sorted in [0, 2 pi)).
 
-    ``n . p(t)`` is a sinusoid ``A + R cos(t - phi)``: its largest sample is at the vertex nearest
-    to ``phi`` in angle, one of the two around it, and its smallest around ``phi + pi``. Only
-    those four are evaluated (on the vertices themselves), not every vertex."""
-    phase = np.arctan2(normals @ axes[1], normals @ axes[0])
-    count = len(angles)
-    out = []
-    for target in (phase, phase + np.pi):
-        after = np.searchsorted(angles, np.mod(target, 2.0 * np.pi)) % count
-        pair = np.stack([after, (after - 1) % count], axis=1)  # (c, 2) the vertices around it
-        out.append(np.einsum("ck,cjk->cj", normals, vertices[pair]))
-    return out[0].max(axis=1), out[1].min(axis=1)
+    On polygon i ``n . p(t) = A + B cos t + C sin t`` is a sinusoid ``A + R cos(t - phi)``: its
+    largest sample is at the vertex nearest to ``phi`` in angle, one of the two around it, and its
+    smallest around ``phi + pi``; only those four are evaluated. (The values differ from the
+    vertices' own dot products by rounding, far below :data:`ON_PLANE`.)"""
+    # einsum, not matmul: many short rows, where a threaded BLAS only contends on a busy machine
+    A, B, C = (np.einsum("ck,ik->ic", normals, part) for part in (centres, axes[:, 0], axes[:, 1]))  # (3, c) each
+    phases = np.arctan2(C, B)
+    highest = np.full(len(normals), -np.inf)
+    lowest = np.full(len(normals), np.inf)
+    for i, t in enumerate(angles):
+        count = len(t)
+        cos, sin = np.cos(t), np.sin(t)
+        for shift in (0.0, np.pi):
+            after = np.searchsorted(t, np.mod(phases[i] + shift, 2.0 * np.pi)) % count
+            before = (after - 1) % count
+            first = A[i] + B[i] * cos[after] + C[i] * sin[after]
+            second = A[i] + B[i] * cos[before] + C[i] * sin[before]
+            if shift == 0.0:
+                highest = np.maximum(highest, np.maximum(first, second))
+            else:
+                lowest = np.minimum(lowest, np.minimum(first, second))
+    return highest, lowest
 
 
 def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
@@ -161,14 +184,9 @@ def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
     points = np.vstack(polygons)
     if len(polygons) != 3 or any(len(p) < 3 for p in polygons):
         return points, None
-    for first, second in ((0, 1), (0, 2), (1, 2)):
-        if _through_origin(polygons[first], polygons[second], points) is not False:
-            return points, None  # the origin on the boundary (radius 0), or undecided: Qhull
-    blocks = [_edge_edge_edge(polygons)]
-    for whole in range(3):
-        a, b = [i for i in range(3) if i != whole]
-        blocks += [_polygon_edge_vertex(polygons[whole], polygons[a], polygons[b]),
-                   _polygon_edge_vertex(polygons[whole], polygons[b], polygons[a])]  # fmt: skip
+    if _through_origin(polygons, points) is not False:
+        return points, None  # the origin on the boundary (radius 0), or undecided: Qhull
+    blocks = [_edge_edge_edge(polygons), _polygon_edge_vertex(polygons)]
     if any(block is None for block in blocks):
         return points, None
     normals = np.vstack(blocks)  # every hyperplane n . x = 1 of a combination
@@ -176,11 +194,7 @@ def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
         return points, None
     lengths = np.sqrt(np.einsum("ij,ij->i", normals, normals))
     tolerance = ON_PLANE * np.sqrt(np.einsum("ij,ij->i", points, points).max()) * lengths  # of n . p, per candidate
-    highest = np.full(len(normals), -np.inf)
-    lowest = np.full(len(normals), np.inf)
-    for i in range(3):
-        high, low = _extremes(normals, centres[i], axes[i], sorted_angles[i], polygons[i])
-        highest, lowest = np.maximum(highest, high), np.minimum(lowest, low)
+    highest, lowest = _extremes(normals, centres, axes, sorted_angles)
     if np.any(lowest >= 1.0 - tolerance):
         return points, None  # a facet with the origin on its far side (or on it): not inside, Qhull says 0
     kept = np.flatnonzero(highest <= 1.0 + tolerance)
