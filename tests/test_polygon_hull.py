@@ -1,6 +1,6 @@
 """The enumerated facets of three inscribed polygons (quality/epsilon/polygon_hull.py) against Qhull:
-every Qhull facet found, the same inradius, None where the enumeration cannot vouch for the
-facets (then Qhull decides), and the L1 bracket the same either way."""
+every Qhull facet found, the same inradius (0 outside force closure), Qhull where the enumeration
+cannot vouch for the facets, and the L1 bracket the same either way."""
 
 from __future__ import annotations
 
@@ -31,29 +31,53 @@ def test_every_qhull_facet_is_enumerated_and_the_inradius_agrees(seed, edges, fo
     # the same point set (the enumeration drops duplicated angles only)
     assert len(points) <= len(hull.points)
     assert np.abs(np.sort(points, axis=0) - np.sort(np.unique(hull.points, axis=0), axis=0)).max() < 1e-14
-    # each of Qhull's facet hyperplanes is one of the enumerated ones, and every enumerated one
-    # supports the points (all on its inner side)
+    _assert_same_facets(points, facets, hull)
+
+
+def _assert_same_facets(points, facets, hull):
+    """Each of Qhull's facet hyperplanes is one of the enumerated ones, and every enumerated one
+    has all points on its inner side."""
     gaps = np.min(np.linalg.norm(hull.equations[:, None, :] - facets.equations[None, :, :], axis=2), axis=1)
     assert gaps.max() < 1e-9
     assert np.max(points @ facets.equations[:, :6].T + facets.equations[:, 6]) < 1e-12
 
 
-def test_without_force_closure_qhull_decides():
-    """Three contacts on one side of the sphere: the origin is outside the polytope; the
-    enumeration declines and the radius is Qhull's 0."""
-    angles = np.array([0.0, 0.4, 0.8])
-    points = np.stack([np.cos(angles), np.sin(angles), np.zeros(3)], axis=1)
-    contacts = ContactSet.uniform(points, points, "pcwf", mu=0.5)
-    from graspplan.quality.epsilon.polygon_hull import polygon_facets
+@pytest.mark.parametrize("spread", [0.8, 2.2])
+def test_outside_force_closure_the_radius_is_zero_and_the_facets_are_qhulls(spread):
+    """Three contacts on one side of a sphere's equator (0.8 rad: the origin outside the polytope;
+    2.2 rad: on its boundary, a facet holding two whole polygons through the origin): radius 0, as
+    Qhull's, and the same facets (the bracket's search starts from them)."""
+    angles = np.array([0.0, spread / 2, spread])
+    points = np.stack([np.cos(angles), np.sin(angles), 0.1 * np.arange(3)], axis=1)
+    normals = points / np.linalg.norm(points, axis=1)[:, None]
+    contacts = ContactSet.uniform(points, normals, "pcwf", mu=0.5)
+    points, radius, facets = inscribed_polytope(contacts, 8)
+    assert type(facets).__name__ == "Facets"
+    reference, hull = _qhull(contacts, 8)
+    assert radius == 0.0 == reference
+    _assert_same_facets(points, facets, hull)
 
-    G = contacts.grasp
-    nu = -contacts.normals
-    bases = bracket_module.tangent_bases(nu)
-    uniform = 2 * np.pi * np.arange(8) / 8
-    centres = np.array([G[:, 3 * i : 3 * i + 3] @ nu[i] for i in range(3)])
-    axes = np.array([(0.5 * bases[i].T) @ G[:, 3 * i : 3 * i + 3].T for i in range(3)])
-    assert polygon_facets(centres, axes, [uniform] * 3)[1] is None
-    assert inscribed_polytope(contacts, 8)[1] == 0.0 == _qhull(contacts, 8)[0]
+
+def test_a_facet_through_the_origin_is_found():
+    """Random three-contact grasps on the ellipsoid (1, 1, 3), mu 0.5, often have one contact's
+    polygon on one side of the hyperplane holding the other two (their wrenches span only five
+    dimensions): the origin is on the polytope's boundary. Radius 0 and Qhull's facets."""
+    from graspplan.surfaces import Ellipsoid
+
+    rng = np.random.default_rng(15)
+    surface = Ellipsoid([1.0, 1.0, 3.0])
+    checked = 0
+    for _ in range(20):
+        sample = surface.random(rng, 3)
+        contacts = ContactSet.uniform(sample.points, sample.normals, "pcwf", mu=0.5)
+        points, radius, facets = inscribed_polytope(contacts, 8)
+        if type(facets).__name__ != "Facets" or not np.any(facets.equations[:, 6] == 0.0):
+            continue
+        reference, hull = _qhull(contacts, 8)
+        assert radius == 0.0 == reference
+        _assert_same_facets(points, facets, hull)
+        checked += 1
+    assert checked >= 3
 
 
 def test_a_symmetric_grasp_gets_qhulls_radius():

@@ -10,7 +10,9 @@ Files by what they hold:
   over directions (the numpy and Clarabel reference path, and the driver of the kernels);
 * :mod:`~graspplan.quality.epsilon.kernels`: the compiled (numba) worst-direction kernels;
 * :mod:`~graspplan.quality.epsilon.bracket`: the certified bracket (convex-hull lower bound) and
-  the pyramid (Ferrari-Canny) baseline.
+  the pyramid (Ferrari-Canny) baseline;
+* :mod:`~graspplan.quality.epsilon.polygon_hull`: the facets of the bracket's inner polytope for
+  three point contacts with friction, enumerated without Qhull.
 
 The registry (:mod:`graspplan.quality.base`) imports ``functions`` to register them.
 """

@@ -7,16 +7,17 @@ A facet's hyperplane meets each ``P_i`` in a face of it (nothing, a vertex, an e
 polygon: 0, 1, 2 or 3 affinely independent points) and holds 6 affinely independent points, so
 the counts are a permutation of (2, 2, 2), (3, 2, 1) or (3, 3, 0) when the points are in general
 position; for point contacts with friction the (3, 3, 0) hyperplanes pass through the origin
-(:func:`_through_origin`), so with the origin inside they are never facets. Every other combination
+(:func:`_through_origin`: a facet only where the origin is on the boundary). Every other combination
 is a candidate hyperplane (for 32-gons about 39,000 of them, each
-from 6 x 6 algebra done in batches); a candidate is a facet when every point lies on its side of it.
+from 6 x 6 algebra done in batches); a candidate is a facet when every point lies on one side of it
+(the origin's side, or beyond it when the origin is outside the hull: the radius is then 0, as
+Qhull's, and the facets the same for the bracket's search from them).
 
 Why no facet is missed: a facet through more points than its combination (a hyperplane through 7
 or more of them, as symmetric grasps can give) still contains a combination of counts (2, 2, 2) or
 (3, 2, 1), whose hyperplane is its own: the facet is found, perhaps more than once. That needs
 every combination's points to be linearly independent (the hyperplane unique and not through the
-origin); where one is not, and where the origin is not strictly inside the hull (a candidate with
-every point on the far side), :func:`polygon_facets` returns None and the caller runs Qhull. A
+origin); where one is not, :func:`polygon_facets` returns None and the caller runs Qhull. A
 candidate accepted within the rounding tolerance that is not quite a facet can only lower the
 minimum distance: the inradius stays a lower bound. Measured beside Qhull in
 ``benchmarks/bench_bracket.py`` and tested against it (the same nearest facets, the same inradius).
@@ -119,19 +120,23 @@ def _polygon_edge_vertex(polygons):
 
 
 def _through_origin(polygons, points):
-    """Whether a hyperplane holding two whole polygons supports the hull: None when it cannot be
-    decided (two planes that do not span a hyperplane through the origin), else True or False.
+    """The facets through the origin that hold two whole polygons, as equations (f, 7) (offset 0),
+    or None when that cannot be decided (two planes that do not span a hyperplane through the
+    origin).
 
     The six points of two PCWF polygons span only the wrenches of two point contacts, a space of
-    rank 5 (no force at two points has a moment about the line through them), so that hyperplane
-    passes through the origin: a (3, 3, 0) facet puts the origin on the hull's boundary."""
+    rank 5 (no force at two points has a moment about the line through them), so the hyperplane
+    holding both passes through the origin: where it supports the hull, the origin is on the hull's
+    boundary (radius 0)."""
     pairs = np.array([np.concatenate([_corners(polygons[i]), _corners(polygons[j])]) for i, j in ((0, 1), (0, 2), (1, 2))])
     sigma, vt = np.linalg.svd(pairs)[1:]
     if not (np.all(sigma[:, -2] > SINGULAR * sigma[:, 0]) and np.all(sigma[:, -1] <= SINGULAR * sigma[:, 0])):
         return None
-    values = points @ vt[:, -1].T  # (points, 3)
+    normals = vt[:, -1]  # (3, 6) unit
+    values = points @ normals.T  # (points, 3)
     reach = ON_PLANE * np.linalg.norm(points, axis=1).max()
-    return bool(np.any((values.max(axis=0) <= reach) | (values.min(axis=0) >= -reach)))
+    found = [sign * normals[j] for j in range(3) for sign in (1.0, -1.0) if np.all(sign * values[:, j] <= reach)]
+    return np.array([np.append(n, 0.0) for n in found]).reshape(-1, 7)
 
 
 def _extremes(normals, centres, axes, angles):
@@ -169,9 +174,10 @@ def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
     polygon of a point contact with friction: its wrenches, ``axes`` independent).
 
     Returns ``(points, facets)``: the vertices (m, 6), polygon by polygon in angle order, and
-    :class:`Facets` (Qhull's equations; a facet through more than 6 points may be listed more
-    than once), or None when the enumeration cannot vouch for every facet (some combination of
-    points nearly linearly dependent, or the origin not strictly inside the hull): then Qhull."""
+    :class:`Facets` (Qhull's equations, facets beyond which the origin lies and facets through it
+    included; a facet through more than 6 points may be listed more than once), or None when the
+    enumeration cannot vouch for every facet (some combination of points nearly linearly
+    dependent): then Qhull."""
     centres, axes = np.asarray(centres, dtype=float), np.asarray(axes, dtype=float)
     polygons, sorted_angles = [], []
     for i in range(len(centres)):
@@ -184,8 +190,9 @@ def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
     points = np.vstack(polygons)
     if len(polygons) != 3 or any(len(p) < 3 for p in polygons):
         return points, None
-    if _through_origin(polygons, points) is not False:
-        return points, None  # the origin on the boundary (radius 0), or undecided: Qhull
+    through_origin = _through_origin(polygons, points)
+    if through_origin is None:
+        return points, None
     blocks = [_edge_edge_edge(polygons), _polygon_edge_vertex(polygons)]
     if any(block is None for block in blocks):
         return points, None
@@ -195,9 +202,14 @@ def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
     lengths = np.sqrt(np.einsum("ij,ij->i", normals, normals))
     tolerance = ON_PLANE * np.sqrt(np.einsum("ij,ij->i", points, points).max()) * lengths  # of n . p, per candidate
     highest, lowest = _extremes(normals, centres, axes, sorted_angles)
-    if np.any(lowest >= 1.0 - tolerance):
-        return points, None  # a facet with the origin on its far side (or on it): not inside, Qhull says 0
-    kept = np.flatnonzero(highest <= 1.0 + tolerance)
-    if len(kept) == 0:
+    inner = np.flatnonzero(highest <= 1.0 + tolerance)  # facets with the origin on the hull's side
+    outer = np.flatnonzero(lowest >= 1.0 - tolerance)  # facets with the origin beyond them (outside)
+    equations = [
+        np.hstack([normals[inner] / lengths[inner, None], -1.0 / lengths[inner, None]]),
+        np.hstack([-normals[outer] / lengths[outer, None], 1.0 / lengths[outer, None]]),
+        through_origin,
+    ]
+    equations = np.vstack(equations)
+    if len(equations) == 0:
         return points, None
-    return points, Facets(np.hstack([normals[kept] / lengths[kept, None], -1.0 / lengths[kept, None]]))
+    return points, Facets(equations)
