@@ -4,6 +4,8 @@ map; modules stay small."""
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import clarabel
@@ -143,6 +145,48 @@ def test_matrices_reach_clarabel_as_csc_whatever_their_format():
     # a CSR matrix given to the adapter is solved, not a panic in Clarabel's core
     A = sparse.csr_matrix(np.array([[-1.0]]))
     assert clarabel_adapter.solve(np.array([1.0]), A, np.array([-1.0]), [NONNEG], [1]).accepted(strict=True)
+
+
+def test_the_adapters_matrices_give_clarabel_scipys_solution_bit_for_bit(rng):
+    """The adapter hands Clarabel its own CSC objects (no scipy.sparse): the solution is the one
+    scipy's csc_matrix gives, to the bit, on tangent-plane programs (SOC, zero and nonnegative
+    cones) and on a program with a quadratic cost."""
+    import clarabel
+    import scipy.sparse as sparse
+    from epsilon_helpers import closed_grasp
+
+    from graspplan.quality.epsilon import worst_direction as wd
+    from graspplan.quality.epsilon.support_function import SupportFunction
+
+    for budget in ("l1", "l2"):
+        data = wd.plane_data(SupportFunction(closed_grasp("pcwf", 4), budget))
+        A = data.A.copy()
+        A[0, :6] = rng.normal(size=6) / 3.0
+        ours = clarabel_adapter.solve(data.q, A, data.b, data.kinds, data.sizes, tolerance=1e-10)
+        n = len(data.q)
+        theirs = clarabel.DefaultSolver(sparse.csc_matrix((n, n)), data.q, sparse.csc_matrix(A), data.b,
+                                        clarabel_adapter.cones(data.kinds, data.sizes), clarabel_adapter.settings(1e-10)).solve()  # fmt: skip
+        assert ours.accepted(strict=True)
+        assert np.array_equal(ours.x, np.asarray(theirs.x)) and np.array_equal(ours.z, np.asarray(theirs.z))
+    P = np.array([[2.0, 0.5], [0.5, 1.0]])
+    ours = clarabel_adapter.solve(np.array([1.0, -1.0]), -np.eye(2), np.zeros(2), [NONNEG], [2], P=np.triu(P))
+    theirs = clarabel.DefaultSolver(sparse.csc_matrix(np.triu(P)), np.array([1.0, -1.0]), sparse.csc_matrix(-np.eye(2)), np.zeros(2),
+                                    clarabel_adapter.cones([NONNEG], [2]), clarabel_adapter.settings()).solve()  # fmt: skip
+    assert np.array_equal(ours.x, np.asarray(theirs.x)) and ours.x[1] > 0
+
+
+def test_a_solve_imports_no_scipy():
+    """scipy's import (its array-API layer) is 0.2-0.5 s of a fresh process: a job that needs no
+    other scipy (Example 3) does not pay it for Clarabel's matrices."""
+    code = (
+        "import sys, numpy as np\n"
+        "from graspplan.solvers import clarabel_adapter\n"
+        "from graspplan.solvers.conic_form import SOC\n"
+        "solution = clarabel_adapter.solve(np.array([0.0, 1.0]), np.array([[0.0, -1.0], [-1.0, 0.0]]), np.array([0.0, 1.0]), [SOC], [2])\n"
+        "assert solution.accepted(strict=True) and abs(solution.x[1]) < 1e-7 and abs(solution.x[0] + 1.0) < 1e-6, solution.x\n"
+        "assert 'scipy' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_bad_cone_data_is_refused_before_the_solver():

@@ -133,24 +133,57 @@ class ConicSolution:
         return self
 
 
-def csc(matrix):
-    """``matrix`` (dense array or any scipy sparse matrix) as scipy CSC with sorted indices.
+@dataclass(frozen=True, eq=False)
+class CscMatrix:
+    """A matrix in compressed-sparse-column form, as Clarabel's Python binding reads one: it takes
+    ``data``, ``indices``, ``indptr``, ``shape`` and ``has_canonical_format`` from the object it is
+    given, scipy's or this one. The adapter builds its own so that a solve needs no scipy.sparse,
+    whose import (scipy's array-API layer) is 0.2-0.5 s of a fresh process that otherwise uses no
+    scipy (Example 3). Tested to give Clarabel's solution bit for bit as scipy's matrix does.
 
-    Dense input is converted directly (``scipy.sparse.csc_matrix(dense)`` costs about 1 ms); exact
-    zeros are left out. Clarabel takes CSC only: a CSR matrix makes its Rust core panic."""
-    import scipy.sparse as sparse
+    ``data`` may be changed in place between solves (the same sparsity pattern)."""
 
-    if sparse.issparse(matrix):
+    data: np.ndarray  # (nnz,) float
+    indices: np.ndarray  # (nnz,) int64: row indices, ascending within each column
+    indptr: np.ndarray  # (columns + 1,) int64
+    shape: tuple
+    format = "csc"
+    has_sorted_indices = True
+    has_canonical_format = True  # sorted indices and no duplicates
+
+    @property
+    def nnz(self) -> int:
+        return len(self.data)
+
+    def toarray(self) -> np.ndarray:
+        out = np.zeros(self.shape)
+        columns = np.repeat(np.arange(self.shape[1]), np.diff(self.indptr))
+        out[self.indices, columns] = self.data
+        return out
+
+
+def _zeros(n: int) -> CscMatrix:
+    return CscMatrix(np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(n + 1, dtype=np.int64), (n, n))
+
+
+def csc(matrix) -> CscMatrix:
+    """``matrix`` (dense array or any scipy sparse matrix) in CSC form with sorted indices
+    (:class:`CscMatrix`). Exact zeros of a dense matrix are left out. Clarabel takes CSC only: a
+    CSR matrix makes its Rust core panic."""
+    if type(matrix).__module__.startswith("scipy.sparse"):  # scipy is imported only when given its matrices
+        import scipy.sparse as sparse
+
         matrix = sparse.csc_matrix(matrix)
-        matrix.sort_indices()
-        return matrix
+        matrix.sum_duplicates()  # sorts the indices too
+        return CscMatrix(np.asarray(matrix.data, dtype=float), np.asarray(matrix.indices, dtype=np.int64),
+                         np.asarray(matrix.indptr, dtype=np.int64), tuple(int(v) for v in matrix.shape))  # fmt: skip
     dense = np.asarray(matrix, dtype=float)
     if dense.ndim != 2:
         raise ValueError(f"a conic program's matrix must be 2-D, got shape {dense.shape}")
     rows, cols = dense.shape
     columns, indices = np.nonzero(dense.T)
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(columns, minlength=cols))])
-    return sparse.csc_matrix((dense.T[columns, indices], indices, indptr), shape=(rows, cols))
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(columns, minlength=cols))]).astype(np.int64)
+    return CscMatrix(dense.T[columns, indices], indices.astype(np.int64), indptr, (rows, cols))
 
 
 def cones(kinds, sizes) -> list:
@@ -185,8 +218,8 @@ class ConicProblem:
     ----------
     q : (n,) float
     A : (m, n) float, dense or scipy sparse
-        Stored as CSC (:func:`csc`); a caller may change entries of ``self.A.data`` in place
-        between solves (the same sparsity pattern).
+        Stored as CSC (:func:`csc`, a :class:`CscMatrix`); a caller may change entries of
+        ``self.A.data`` in place between solves (the same sparsity pattern).
     b : (m,) float
     kinds, sizes : sequences of int
         The cones of K in row order (:mod:`graspplan.solvers.conic_form`).
@@ -197,8 +230,6 @@ class ConicProblem:
     """
 
     def __init__(self, q, A, b, kinds, sizes, P=None, tolerance: float | None = None):
-        import scipy.sparse as sparse
-
         self.q = np.asarray(q, dtype=float)
         self.A = csc(A)
         self.b = np.asarray(b, dtype=float)
@@ -207,7 +238,7 @@ class ConicProblem:
             raise ValueError(f"A must be ({len(self.b)}, {n}) for b and q, got {self.A.shape}")
         if sum(int(size) for size in sizes) != len(self.b):
             raise ValueError(f"the cones have {sum(int(size) for size in sizes)} rows, b has {len(self.b)}")
-        self.P = sparse.csc_matrix((n, n)) if P is None else csc(P)
+        self.P = _zeros(n) if P is None else csc(P)
         self.cones = cones(kinds, sizes)
         self.settings = settings(tolerance)
 
