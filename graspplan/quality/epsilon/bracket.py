@@ -50,8 +50,8 @@ def inradius(points: np.ndarray):
 
 def inscribed_polytope(contacts: ContactSet, edges: int, focus: np.ndarray | None = None, levels: int = 12):
     """The wrenches (m, 6) of :func:`pyramid_wrenches` and their hull's facets: enumerated for three
-    contacts whose inscribed polygons are planar (PCWF: :func:`polygon_facets`, 3-10 times faster
-    than Qhull on the 96 points of 32-gons), else, or where the enumeration cannot vouch for every
+    contacts whose inscribed polygons are planar (PCWF: :func:`polygon_facets`, about 5 times faster
+    than Qhull on the 96 points of 32-gons, benchmarks/bench_bracket.py --hulls), else, or where the enumeration cannot vouch for every
     facet, Qhull. Returns ``(wrenches, radius, hull)`` like :func:`inradius` (the wrenches in
     another order, duplicates dropped, when enumerated)."""
     if contacts.count == 3:
