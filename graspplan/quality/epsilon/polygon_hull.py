@@ -20,7 +20,9 @@ every combination's points to be linearly independent (the hyperplane unique and
 origin); where one is not, :func:`polygon_facets` returns None and the caller runs Qhull. A
 candidate accepted within the rounding tolerance that is not quite a facet can only lower the
 minimum distance: the inradius stays a lower bound. Measured beside Qhull in
-``benchmarks/bench_bracket.py`` and tested against it (the same nearest facets, the same inradius).
+``benchmarks/bench_bracket.py --hulls`` and tested against it in ``tests/test_polygon_hull.py``
+(every Qhull facet among the enumerated ones, the same inradius, inside, outside and on the
+boundary).
 """
 
 from __future__ import annotations
@@ -31,9 +33,9 @@ import numpy as np
 ON_PLANE = 1e-9
 #: the smallest singular value (relative) of a combination's points for its hyperplane to be used
 #: (a hyperplane then has a relative error of about 1e-8 at worst, the facets of a grasp's polytope
-#: about 1e-15: the inradius agrees with Qhull's to 1e-15 in tests/test_bracket.py)
+#: about 1e-15: the inradius agrees with Qhull's to 1e-15 in tests/test_polygon_hull.py; with
+#: angles 1.5e-4 rad apart, to 3e-14 of the largest coordinate, under the bracket's 1e-12 margin)
 SINGULAR = 1e-8
-
 
 
 class Facets:
