@@ -1,0 +1,101 @@
+"""The enumerated facets of three inscribed polygons (quality/epsilon/polygon_hull.py) against Qhull:
+every Qhull facet found, the same inradius (0 outside force closure), Qhull where the enumeration
+cannot vouch for the facets, and the L1 bracket the same either way."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from epsilon_helpers import closed_grasp
+
+from graspplan.contacts import ContactSet
+from graspplan.quality.epsilon import bracket as bracket_module
+from graspplan.quality.epsilon import worst_direction as wd
+from graspplan.quality.epsilon.bracket import _tangential_forces, inradius, inscribed_polytope, pyramid_wrenches
+from graspplan.quality.epsilon.support_function import SupportFunction
+
+
+def _qhull(contacts, edges, focus=None, levels=12):
+    return inradius(pyramid_wrenches(contacts, edges, focus=focus, levels=levels))
+
+
+@pytest.mark.parametrize("seed", [0, 2, 5])
+@pytest.mark.parametrize("edges, focused", [(5, False), (8, False), (5, True)])
+def test_every_qhull_facet_is_enumerated_and_the_inradius_agrees(seed, edges, focused):
+    contacts = closed_grasp("pcwf", 3, seed)
+    focus = _tangential_forces(SupportFunction(contacts, "l1"), wd.worst_direction(SupportFunction(contacts, "l1")).force) if focused else None
+    points, radius, facets = inscribed_polytope(contacts, edges, focus=focus, levels=3)
+    assert type(facets).__name__ == "Facets"  # enumerated, not Qhull's
+    reference, hull = _qhull(contacts, edges, focus, 3)
+    assert radius == pytest.approx(reference, rel=1e-12) and radius > 0
+    # the same point set (the enumeration drops duplicated angles only)
+    assert len(points) <= len(hull.points)
+    assert np.abs(np.sort(points, axis=0) - np.sort(np.unique(hull.points, axis=0), axis=0)).max() < 1e-14
+    _assert_same_facets(points, facets, hull)
+
+
+def _assert_same_facets(points, facets, hull):
+    """Each of Qhull's facet hyperplanes is one of the enumerated ones, and every enumerated one
+    has all points on its inner side."""
+    gaps = np.min(np.linalg.norm(hull.equations[:, None, :] - facets.equations[None, :, :], axis=2), axis=1)
+    assert gaps.max() < 1e-9
+    assert np.max(points @ facets.equations[:, :6].T + facets.equations[:, 6]) < 1e-12
+
+
+@pytest.mark.parametrize("spread", [0.8, 2.2])
+def test_outside_force_closure_the_radius_is_zero_and_the_facets_are_qhulls(spread):
+    """Three contacts on one side of a sphere's equator (0.8 rad: the origin outside the polytope;
+    2.2 rad: on its boundary, a facet holding two whole polygons through the origin): radius 0, as
+    Qhull's, and the same facets (the bracket's search starts from them)."""
+    angles = np.array([0.0, spread / 2, spread])
+    points = np.stack([np.cos(angles), np.sin(angles), 0.1 * np.arange(3)], axis=1)
+    normals = points / np.linalg.norm(points, axis=1)[:, None]
+    contacts = ContactSet.uniform(points, normals, "pcwf", mu=0.5)
+    points, radius, facets = inscribed_polytope(contacts, 8)
+    assert type(facets).__name__ == "Facets"
+    reference, hull = _qhull(contacts, 8)
+    assert radius == 0.0 == reference
+    _assert_same_facets(points, facets, hull)
+
+
+def test_a_facet_through_the_origin_is_found():
+    """Random three-contact grasps on the ellipsoid (1, 1, 3), mu 0.5, often have one contact's
+    polygon on one side of the hyperplane holding the other two (their wrenches span only five
+    dimensions): the origin is on the polytope's boundary. Radius 0 and Qhull's facets."""
+    from graspplan.surfaces import Ellipsoid
+
+    rng = np.random.default_rng(15)
+    surface = Ellipsoid([1.0, 1.0, 3.0])
+    checked = 0
+    for _ in range(20):
+        sample = surface.random(rng, 3)
+        contacts = ContactSet.uniform(sample.points, sample.normals, "pcwf", mu=0.5)
+        points, radius, facets = inscribed_polytope(contacts, 8)
+        if type(facets).__name__ != "Facets" or not np.any(facets.equations[:, 6] == 0.0):
+            continue
+        reference, hull = _qhull(contacts, 8)
+        assert radius == 0.0 == reference
+        _assert_same_facets(points, facets, hull)
+        checked += 1
+    assert checked >= 3
+
+
+def test_a_symmetric_grasp_gets_qhulls_radius():
+    """Three contacts 120 degrees apart on a sphere's equator (many facets through more than six
+    points): enumerated or not, the radius is Qhull's."""
+    angles = 2 * np.pi * np.arange(3) / 3
+    points = np.stack([np.cos(angles), np.sin(angles), np.zeros(3)], axis=1)
+    contacts = ContactSet.uniform(points, points, "pcwf", mu=0.7)
+    for edges in (6, 8):
+        assert inscribed_polytope(contacts, edges)[1] == pytest.approx(_qhull(contacts, edges)[0], rel=1e-12)
+
+
+def test_the_l1_bracket_is_the_same_with_qhull(monkeypatch):
+    contacts = closed_grasp("pcwf", 3, 2)
+    support = SupportFunction(contacts, "l1")
+    worst = wd.worst_direction(support)
+    enumerated = bracket_module.bracket(support, worst)
+    monkeypatch.setattr(bracket_module, "polygon_facets", lambda centres, axes, angles: (None, None))
+    qhull = bracket_module.bracket(SupportFunction(contacts, "l1"), worst)
+    assert enumerated.lower == pytest.approx(qhull.lower, rel=1e-12)
+    assert enumerated.upper == qhull.upper and enumerated.rounds == qhull.rounds
