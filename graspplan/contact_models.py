@@ -26,7 +26,7 @@ import numpy as np
 
 from .cone_codes import NONNEG, SOC
 from .elliptic_cone import project_elliptic
-from .vectors import cross, cross_matrix
+from .vectors import cross, cross_matrix, first_positive_root
 
 _EYE3 = np.eye(3)
 _EYE3.setflags(write=False)
@@ -573,19 +573,6 @@ def _parts(Y, nu):
     t = np.linalg.norm(tangential, axis=1)
     e_t = np.divide(tangential, t[:, None], out=np.zeros_like(tangential), where=t[:, None] > 0)
     return s, tangential, t, e_t
-
-
-def first_positive_root(a, b, c):
-    """Smallest positive root of ``a - 2 b s + c s^2`` (a > 0), ``inf`` where there is none."""
-    disc = b * b - a * c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        root = np.sqrt(np.maximum(disc, 0.0))
-        quadratic = np.abs(c) > 1e-300
-        first = np.where(quadratic, (b - root) / c, a / (2.0 * b))
-        second = np.where(quadratic, (b + root) / c, np.inf)
-    low, high = np.minimum(first, second), np.maximum(first, second)
-    best = np.where(low > 0, low, np.where(high > 0, high, np.inf))
-    return np.where(disc >= 0, best, np.inf)
 
 
 @functools.lru_cache(maxsize=256)

@@ -88,3 +88,16 @@ def tangent_bases(normals: np.ndarray) -> np.ndarray:
     singular vectors of each normal (one batched SVD), the epsilon family's tangent bases."""
     normals = np.asarray(normals, dtype=float)
     return np.linalg.svd(normals[:, :, None], full_matrices=True)[0][:, :, 1:]
+
+
+def first_positive_root(a, b, c):
+    """Smallest positive root of ``a - 2 b s + c s^2`` (a > 0), ``inf`` where there is none."""
+    disc = b * b - a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.sqrt(np.maximum(disc, 0.0))
+        quadratic = np.abs(c) > 1e-300
+        first = np.where(quadratic, (b - root) / c, a / (2.0 * b))
+        second = np.where(quadratic, (b + root) / c, np.inf)
+    low, high = np.minimum(first, second), np.maximum(first, second)
+    best = np.where(low > 0, low, np.where(high > 0, high, np.inf))
+    return np.where(disc >= 0, best, np.inf)
