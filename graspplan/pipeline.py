@@ -235,12 +235,19 @@ def record_of_start(
         problem.contacts(sample), brackets=brackets, compiled=problem.compiled, tolerances=tolerances, task=problem.task
     )
     evaluation = result.flow.evaluation
-    value, flow_value = evaluation.value, None
-    certified = analysis.metrics.get(problem.quality.name)
+    value, flow_value, reason = evaluation.value, None, evaluation.reason
+    name = problem.quality.name
+    certified = analysis.metrics.get(name)
     if isinstance(certified, float) and math.isfinite(certified):
         if abs(certified - value) > FLOW_VALUE_RTOL * abs(value):
             flow_value = value
         value = certified
+    elif analysis.force_closure is False and hasattr(problem.quality, "of_radius") and name in analysis.reasons:
+        # the certificate proves r = 0: g2 is infinite, whatever rounding-level r the flow ended at
+        # (a finite 1e16 would read as a value); the flow's number is kept as search.flow_value
+        if value != problem.quality.outside:
+            flow_value = value if math.isfinite(value) else None
+        value, reason = float(problem.quality.outside), analysis.reasons[name]
     search = SearchRecord(
         result.start,
         result.iterations,
@@ -256,7 +263,7 @@ def record_of_start(
         quality.name,
         quality.sense.value,
         value,
-        evaluation.reason,
+        reason,
         contact_records(sample.points, sample.normals, coords, problem.template, roles=kind.roles),
         analysis.metrics,
         analysis.bounds,

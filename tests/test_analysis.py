@@ -81,3 +81,38 @@ def test_a_grasp_proven_not_closed_has_zero_radius_whatever_the_search_rounded_t
     assert all(g["force_closure"] is False for g in document["grasps"])
     report = verify_result(document)
     assert report.ok, report
+
+
+def test_a_g2_grasp_proven_not_closed_reports_an_infinite_value_not_the_flows_rounding(monkeypatch):
+    """A max_normal_force job whose best grasp the certificate proves not force closure: its
+    quality value is g2 = inf (null with the certificate's reason in the file), not the 1e16 the
+    flow's rounding-level r gave (seen on a 200k-face ellipsoid mesh); the flow's number stays in
+    search.flow_value, and verify accepts the grasp."""
+    import json
+
+    from graspplan.optimize import run_job
+    from graspplan.quality.epsilon import functions
+    from graspplan.result import to_json
+    from graspplan.spec import parse_job
+    from graspplan.verify import verify_result
+
+    solve = functions.Epsilon._solve
+
+    def rounded(self, contacts, certified, memory):
+        r, support, worst, details = solve(self, contacts, certified, memory)
+        return (1e-16 if r == 0 else r), support, worst, details
+
+    monkeypatch.setattr(functions.Epsilon, "_solve", rounded)
+    job = {
+        "name": "two",
+        "object": {"ellipsoid": {"radii": [1.0, 1.0, 3.0]}},
+        "contacts": {"count": 2, "model": "pcwf", "mu": 0.5},  # two point contacts: never force closure
+        "quality": "max_normal_force",
+        "search": {"starts": 2, "seed": 1, "max_iterations": 10},
+    }
+    document = json.loads(to_json(run_job(parse_job(job, "two.yaml"), "two.yaml").document))
+    for grasp in document["grasps"]:
+        assert grasp["force_closure"] is False and grasp["metrics"]["max_normal_force"] is None
+        assert grasp["quality"]["value"] is None and "certificate" in grasp["quality"]["reason"]
+        assert grasp["search"]["flow_value"] > 1e15  # what the flow saw, kept apart
+    assert verify_result(document).ok
