@@ -83,6 +83,7 @@ def analyse(
     names = applicable_metrics(contacts.models, task) if names is None else list(names)
     metrics, bounds, reasons = {}, {}, {}
     functions = {}
+    separating = None  # an epsilon's worst direction at radius 0: a candidate negative certificate
     for name in names:
         function = functions[name] = quality_registry.get(name, compiled=compiled, tolerances=tolerances, task=task)
         try:
@@ -93,6 +94,8 @@ def analyse(
             reasons[name] = f"inner solve failed: {error}"
             continue
         value = evaluation.value
+        if separating is None and hasattr(function, "of_radius") and not evaluation.feasible and "direction" in evaluation.details:
+            separating = evaluation.details["direction"]
         if np.isfinite(value):
             metrics[name] = float(value)
         else:
@@ -100,8 +103,8 @@ def analyse(
             reasons[name] = evaluation.reason or "not finite"
         if "bounds" in evaluation.details:
             bounds[name] = [None if b is None else float(b) for b in evaluation.details["bounds"]]
-    try:
-        force_closure, certificate = certify(contacts, tolerances=tolerances)  # the only place that decides force closure
+    try:  # the only place that decides force closure
+        force_closure, certificate = certify(contacts, tolerances=tolerances, separating=separating)
     except (SolverError, np.linalg.LinAlgError) as error:
         reason = f"certificate failed: {error}"
         reasons.update(certificate=reason, force_closure=reason)

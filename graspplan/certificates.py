@@ -8,8 +8,10 @@ certificate that :mod:`graspplan.verify` re-checks from the contacts alone:
   the margin of x and the lower bounds on ``epsilon_l1``, ``epsilon_l2``, ``epsilon_linf`` they imply;
 - negative (``kind: not_force_closure``): a unit wrench direction d with ``G_i^T d`` in the polar
   cone of every FC_i, from the dual of the margin SOCP (Farkas; ``source: margin_dual``), from its
-  infeasibility certificate (``source: no_internal_force``) or, when the margin is positive but G
-  has rank below 6, a null vector of ``G^T`` (``source: rank_deficiency``).
+  infeasibility certificate (``source: no_internal_force``), when the margin is positive but G
+  has rank below 6, a null vector of ``G^T`` (``source: rank_deficiency``), or, before any SOCP,
+  the direction an epsilon's worst-direction search ended at with radius 0
+  (``source: worst_direction``).
 
 A certificate is only emitted when it passes the same checks ``verify`` runs; force closure is
 reported only when the positive certificate holds.
@@ -31,7 +33,19 @@ def _per_contact(contacts: ContactSet, x: np.ndarray) -> list:
     return [[float(v) for v in x[offsets[i] : offsets[i + 1]]] for i in range(contacts.count)]
 
 
-def certify(contacts: ContactSet, margin: MarginSolution | None = None, tolerances: Tolerances = DEFAULT):
+def _negative_certificate(frame: dict, source: str, d: np.ndarray, numbers: dict) -> dict:
+    return {
+        "kind": "not_force_closure",
+        **frame,
+        "source": source,
+        "direction": [float(v) for v in d],
+        "polar_margin": numbers["polar_margin"],
+        "sigma_min": numbers["sigma_min"],
+    }
+
+
+def certify(contacts: ContactSet, margin: MarginSolution | None = None, tolerances: Tolerances = DEFAULT,
+            separating=None):
     """Decide force closure with a checkable certificate.
 
     Parameters
@@ -40,6 +54,11 @@ def certify(contacts: ContactSet, margin: MarginSolution | None = None, toleranc
         Points about the centre of mass.
     margin : MarginSolution, optional
         A margin solve already made for these contacts (saves one SOCP).
+    separating : (6,) array, optional
+        A wrench direction an epsilon's worst-direction search ended at with radius 0 (every slice's
+        support there is 0). When ``G_i^T d`` passes the negative certificate's checks it is the
+        certificate (``source: worst_direction``) and no SOCP is solved; otherwise the margin SOCP
+        decides as always.
 
     The certificate records the torque scale; the centre of mass the points were taken about is
     the result document's ``frame.center_of_mass``.
@@ -50,8 +69,16 @@ def certify(contacts: ContactSet, margin: MarginSolution | None = None, toleranc
     certificate : dict
         JSON-ready (see the module docstring).
     """
-    margin = solve_margin(contacts, tolerances) if margin is None else margin
     frame = {"torque_scale": float(contacts.torque_scale)}
+    if separating is not None and margin is None:
+        d = np.asarray(separating, dtype=float)
+        length = float(np.linalg.norm(d))
+        if np.isfinite(length) and length > 0:
+            d = d / length
+            numbers = negative_numbers(contacts, d, "worst_direction", tolerances)
+            if numbers["holds"]:
+                return False, _negative_certificate(frame, "worst_direction", d, numbers)
+    margin = solve_margin(contacts, tolerances) if margin is None else margin
     G = grasp_map(contacts)
     if margin.force_closure:
         x = margin.force - np.linalg.pinv(G) @ (G @ margin.force)
@@ -81,15 +108,7 @@ def certify(contacts: ContactSet, margin: MarginSolution | None = None, toleranc
     for source, d in candidates:
         numbers = negative_numbers(contacts, d, source, tolerances)
         if numbers["holds"]:
-            certificate = {
-                "kind": "not_force_closure",
-                **frame,
-                "source": source,
-                "direction": [float(v) for v in d],
-                "polar_margin": numbers["polar_margin"],
-                "sigma_min": numbers["sigma_min"],
-            }
-            return False, certificate
+            return False, _negative_certificate(frame, source, d, numbers)
         failures.append(f"{source}: {numbers['failure']}")
     raise SolverError(
         f"no certificate holds at fc_margin = {margin.value:.3g}, sigma_min = {margin.sigma_min:.3g}"

@@ -76,7 +76,7 @@ RECOMPUTED = {
     "d_optimality": positioning.DOptimality,
 }
 #: what a negative certificate's direction may come from (docs/certificates.md)
-SOURCES = ("margin_dual", "no_internal_force", "rank_deficiency")
+SOURCES = ("margin_dual", "no_internal_force", "rank_deficiency", "worst_direction")
 _POSITIVE_KEYS = ("kind", "torque_scale", "internal_force", "inscribed_radius", "residual", "sigma_min", "margin", "epsilon_lower_bounds")
 _NEGATIVE_KEYS = ("kind", "torque_scale", "source", "direction", "polar_margin", "sigma_min")
 #: metrics that are +inf outside force closure: the upper end of their bracket may be null

@@ -171,3 +171,32 @@ def test_epsilon_lower_bounds_are_below_the_exact_epsilon_metrics(rng, model, k)
         for name, bound in grasp["certificate"]["epsilon_lower_bounds"].items():
             exact = quality.get(name).evaluate(contacts, gradient=False).value
             assert 0 < bound <= exact * (1 + 1e-9), name
+
+
+@pytest.mark.parametrize("model, k", [("pcwf", 3), ("pcwf", 4), ("sfce", 2), ("fpc", 7)])
+def test_the_worst_direction_at_radius_zero_certifies_without_an_socp_and_decides_as_the_socp(rng, model, k):
+    """analyse hands an epsilon's worst direction at r = 0 to certify (source worst_direction, no
+    margin SOCP); the decision is the margin SOCP's on every random grasp, each certificate
+    verifies, and a direction that is not separating falls back to the SOCP."""
+    from graspplan.analysis import analyse
+
+    sources = set()
+    for _ in range(10):
+        contacts = ellipsoid_contacts(rng, k, model)
+        analysis = analyse(contacts, ["epsilon_l1"], brackets="none")
+        by_socp, _ = certify(contacts)  # the margin SOCP alone
+        assert analysis.force_closure == by_socp
+        grasp = {"force_closure": analysis.force_closure, "certificate": analysis.certificate, "metrics": {}}
+        assert check_certificate(contacts, grasp) == ""
+        sources.add(analysis.certificate.get("source", "force_closure"))
+        if analysis.certificate.get("source") == "worst_direction":
+            flipped = json.loads(json.dumps(grasp))
+            flipped["certificate"]["direction"] = [-v for v in flipped["certificate"]["direction"]]
+            assert check_certificate(contacts, flipped) != ""  # -d resists: not a certificate
+    assert "worst_direction" in sources or sources == {"force_closure"}
+    closed = contacts_with(rng, 4, "pcwf", True)
+    assert certify(closed, separating=np.eye(6)[0])[0] is True  # not separating: the SOCP decides
+    open_ = contacts_with(rng, 3, "pcwf", False)
+    force_closure, certificate = certify(open_, separating=np.ones(6))  # a guess: used only if it checks
+    assert force_closure is False
+    assert check_certificate(open_, {"force_closure": False, "certificate": certificate, "metrics": {}}) == ""
