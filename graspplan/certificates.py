@@ -56,9 +56,10 @@ def certify(contacts: ContactSet, margin: MarginSolution | None = None, toleranc
         A margin solve already made for these contacts (saves one SOCP).
     separating : (6,) array, optional
         A wrench direction an epsilon's worst-direction search ended at with radius 0 (every slice's
-        support there is 0). When ``G_i^T d`` passes the negative certificate's checks it is the
-        certificate (``source: worst_direction``) and no SOCP is solved; otherwise the margin SOCP
-        decides as always.
+        support there is 0). When ``G_i^T d`` lies strictly inside every polar cone (beyond the
+        checks' slack) it is the certificate (``source: worst_direction``) and no SOCP is solved;
+        otherwise (on a cone's boundary, where only the SOCP tells a rank deficiency from a
+        positive margin) the margin SOCP decides as always.
 
     The certificate records the torque scale; the centre of mass the points were taken about is
     the result document's ``frame.center_of_mass``.
@@ -76,7 +77,16 @@ def certify(contacts: ContactSet, margin: MarginSolution | None = None, toleranc
         if np.isfinite(length) and length > 0:
             d = d / length
             numbers = negative_numbers(contacts, d, "worst_direction", tolerances)
-            if numbers["holds"]:
+            # strictly inside every polar cone (beyond the checks' slack): then no internal force can
+            # have a positive margin (d^T G x < 0 for x inside the cones, yet G x = 0), so the margin
+            # SOCP would agree; on a polar cone's boundary (a null vector of G^T, say) the SOCP decides
+            c = grasp_map(contacts).T @ d
+            offsets = contacts.offsets
+            strict = all(
+                numbers["polar_margin"][i] > tolerances.certificate * (1.0 + np.linalg.norm(c[offsets[i] : offsets[i + 1]]))
+                for i in range(contacts.count)
+            )
+            if numbers["holds"] and strict:
                 return False, _negative_certificate(frame, "worst_direction", d, numbers)
     margin = solve_margin(contacts, tolerances) if margin is None else margin
     G = grasp_map(contacts)

@@ -196,6 +196,13 @@ def test_the_worst_direction_at_radius_zero_certifies_without_an_socp_and_decide
     assert "worst_direction" in sources or sources == {"force_closure"}
     closed = contacts_with(rng, 4, "pcwf", True)
     assert certify(closed, separating=np.eye(6)[0])[0] is True  # not separating: the SOCP decides
+    # two antipodal frictionless contacts: a positive margin (they squeeze) but rank 3; the worst
+    # direction at r = 0 is a null vector of G^T, on every polar cone's boundary: the SOCP decides
+    squeeze = ContactSet.uniform([[1.0, 0, 0], [-1.0, 0, 0]], [[1.0, 0, 0], [-1.0, 0, 0]], "fpc")
+    analysis = analyse(squeeze, ["epsilon_l1", "fc_margin"], brackets="none")
+    assert analysis.metrics["fc_margin"] > 0.4 and analysis.certificate["source"] == "rank_deficiency"
+    grasp = {"force_closure": False, "certificate": analysis.certificate, "metrics": analysis.metrics}
+    assert check_certificate(squeeze, grasp) == ""
     open_ = contacts_with(rng, 3, "pcwf", False)
     force_closure, certificate = certify(open_, separating=np.ones(6))  # a guess: used only if it checks
     assert force_closure is False

@@ -65,9 +65,9 @@ def test_the_run_tolerances_reach_every_metric_and_the_certificate(monkeypatch):
     certify = analysis_module.certify
     certified = []
 
-    def recording_certify(contacts, margin=None, tolerances=DEFAULT):
+    def recording_certify(contacts, margin=None, tolerances=DEFAULT, separating=None):
         certified.append(tolerances)
-        return certify(contacts, margin, tolerances)
+        return certify(contacts, margin, tolerances, separating)
 
     monkeypatch.setattr(analysis_module.quality_registry, "get", recording)
     monkeypatch.setattr(analysis_module, "certify", recording_certify)
