@@ -175,16 +175,14 @@ def check_pruned(data: dict) -> str:
     for index, entry in enumerate(kept):
         where = f"global.pruned[{index}]"
         try:
-            lo = np.asarray(entry["lo"], dtype=float).reshape(d)
-            hi = np.asarray(entry["hi"], dtype=float).reshape(d)
+            lo, hi = _box(entry, domain)
             stated = float(entry["lower"])
         except (KeyError, TypeError, ValueError):
             return f"{where}: needs lo and hi of {d} numbers and a lower bound"
-        if not (np.isfinite(lo).all() and np.isfinite(hi).all() and math.isfinite(stated)):
+        except _NotABox as error:
+            return f"{where}: {error}"
+        if not math.isfinite(stated):
             return f"{where}: not finite"
-        # (the result writes 12 significant digits: a box may stick out of the domain by 1e-11)
-        if (lo > hi).any() or (lo < domain.lower - 1e-9).any() or (hi > domain.upper + 1e-9).any():
-            return f"{where}: not a box of the search domain"
         scale = max(1.0, abs(stated))
         if stated < lower_all - MATCH * scale:
             return f"{where}: its bound {stated!r} is below global.lower = {lower_all!r}"
@@ -196,6 +194,24 @@ def check_pruned(data: dict) -> str:
         if values.min() < stated - MATCH * scale:
             return f"{where}: the quality is {values.min()!r} inside the box, below its bound {stated!r}"
     return ""
+
+
+class _NotABox(Exception):
+    """A kept box that is not finite or not inside the search domain (its message says which)."""
+
+
+def _box(entry: dict, domain) -> tuple:
+    """``(lo, hi)`` of a kept box: KeyError, TypeError or ValueError when they are not d numbers
+    each, :class:`_NotABox` when they are not finite or not a box of the search domain."""
+    d = domain.dimension
+    lo = np.asarray(entry["lo"], dtype=float).reshape(d)
+    hi = np.asarray(entry["hi"], dtype=float).reshape(d)
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        raise _NotABox("not finite")
+    # (the result writes 12 significant digits: a box may stick out of the domain by 1e-11)
+    if (lo > hi).any() or (lo < domain.lower - 1e-9).any() or (hi > domain.upper + 1e-9).any():
+        raise _NotABox("not a box of the search domain")
+    return lo, hi
 
 
 def _sampled(rng, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -222,18 +238,17 @@ def _check_radius_boxes(data: dict, kept: list, bounds: RadiusBounds, domain) ->
     for index, entry in enumerate(kept):
         where = f"global.pruned[{index}]"
         try:
-            lo = np.asarray(entry["lo"], dtype=float).reshape(d)
-            hi = np.asarray(entry["hi"], dtype=float).reshape(d)
+            lo, hi = _box(entry, domain)
             stated = float(entry["radius"])
             D = np.asarray(entry["directions"], dtype=float).reshape(-1, 6)
         except (KeyError, TypeError, ValueError):
             return f"{where}: needs lo and hi of {d} numbers, a radius bound and directions of 6 numbers each"
-        if not (np.isfinite(lo).all() and np.isfinite(hi).all() and np.isfinite(D).all() and math.isfinite(stated)):
+        except _NotABox as error:
+            return f"{where}: {error}"
+        if not (np.isfinite(D).all() and math.isfinite(stated)):
             return f"{where}: not finite"
         if not len(D) or not (np.abs(D).max(axis=1) > 0).all() or stated < 0:
             return f"{where}: needs nonzero directions and a radius bound >= 0"
-        if (lo > hi).any() or (lo < domain.lower - 1e-9).any() or (hi > domain.upper + 1e-9).any():
-            return f"{where}: not a box of the search domain"
         slack = MATCH * max(1.0, stated)
         if objective.inverse:
             limit, g2 = float(section["lower"]), float(objective.lower_of([stated])[0])
