@@ -175,3 +175,25 @@ def test_ctrl_c_keeps_finished_results_and_leaves_no_partial_file(tmp_path):
     rerun = run_batch(files, out, Engine(workers=2))
     assert {r.name for r in rerun.rows if r.status == "skipped"} == finished
     assert _mtimes(out) | kept == _mtimes(out)
+
+
+def test_ctrl_c_between_writing_a_result_and_recording_it_counts_the_job_done(tmp_path, monkeypatch):
+    """Ctrl-C can land after a job's result is written whole and before the batch records it
+    (seen once in CI): the summary must still list that job as done, since its file is there."""
+    from graspplan.batch import run as run_module
+
+    files = write_jobs(tmp_path / "jobs", 3)
+    out = tmp_path / "out"
+    real = run_module._finish
+
+    def finish_then_interrupt(entry, result):
+        real(entry, result)  # the result is on disk
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_module, "_finish", finish_then_interrupt)
+    report = run_batch(files, out, Engine(workers=1))
+    assert report.interrupted
+    done = {row.name for row in report.rows if row.status == "done"}
+    written = {name[: -len(".json")] for name in _mtimes(out)}
+    assert len(done) == 1 and done == written
+    assert {row["name"] for row in load_summary(out)["jobs"] if row["status"] == "done"} == written

@@ -104,7 +104,7 @@ def run_batch(files, outdir, engine: Engine = Engine(), force: bool = False, pro
             interrupted = True
         finally:
             results.close()
-        rows = [row or _interrupted(entry) for row, entry in zip(rows, entries)]
+        rows = [row or _unrecorded(entry) for row, entry in zip(rows, entries)]
         seconds = time.perf_counter() - began
         write_summary(outdir, rows, seconds, engine.name, interrupted)
     return BatchReport(rows, seconds, interrupted)
@@ -134,6 +134,19 @@ def _skipped(entry: JobEntry, document: dict) -> JobReport:
     block = document[BATCH_KEY]
     return JobReport(
         str(entry.file), entry.name, entry.kind, SKIPPED, entry.output.name,
+        block.get("best_quality"), block.get("force_closure"), None, "", entry.content_hash,
+    )  # fmt: skip
+
+
+def _unrecorded(entry: JobEntry) -> JobReport:
+    """The row of a queued job the loop did not record: done when its result was written whole
+    (Ctrl-C can land between writing a job's result and recording it), else interrupted."""
+    document = current_result(entry)
+    if document is None:
+        return _interrupted(entry)
+    block = document[BATCH_KEY]
+    return JobReport(
+        str(entry.file), entry.name, entry.kind, DONE, entry.output.name,
         block.get("best_quality"), block.get("force_closure"), None, "", entry.content_hash,
     )  # fmt: skip
 
