@@ -66,6 +66,7 @@ def positive_numbers(contacts: ContactSet, x: np.ndarray, tolerances: Tolerances
         "sigma_max": sigma_max,
         "margin": float(np.min(cone_value(contacts, x)) / (xi @ x)) if xi @ x > 0 else -math.inf,
         "holds": False,
+        "strict": False,
         "failure": "",
     }
     bounds = {name: 0.0 for name in EPSILONS}
@@ -106,7 +107,8 @@ def positive_numbers(contacts: ContactSet, x: np.ndarray, tolerances: Tolerances
 
 def negative_numbers(contacts: ContactSet, d: np.ndarray, source: str, tolerances: Tolerances = DEFAULT) -> dict:
     """The checks of a negative certificate with wrench direction d: ``polar_margin`` (k,) of
-    ``G^T d``, ``holds`` and ``failure``."""
+    ``G^T d``, ``holds`` and ``failure``; ``strict`` when, beyond that, every ``G_i^T d`` lies
+    inside its polar cone by more than the checks' slack."""
     G = grasp_map(contacts)
     singular = singular_values(G)
     c = G.T @ d
@@ -116,6 +118,7 @@ def negative_numbers(contacts: ContactSet, d: np.ndarray, source: str, tolerance
         "sigma_min": float(singular[-1]),
         "sigma_max": float(singular[0]),
         "holds": False,
+        "strict": False,
         "failure": "",
     }
     length = float(np.linalg.norm(d))
@@ -128,14 +131,15 @@ def negative_numbers(contacts: ContactSet, d: np.ndarray, source: str, tolerance
             numbers["failure"] = f"|G^T d| = {size:.3g} is not zero: d is not a null vector of G^T"
             return numbers
     offsets = contacts.offsets
-    for i in range(contacts.count):
-        slack = tolerances.certificate * (1.0 + np.linalg.norm(c[offsets[i] : offsets[i + 1]]))
+    slacks = [tolerances.certificate * (1.0 + np.linalg.norm(c[offsets[i] : offsets[i + 1]])) for i in range(contacts.count)]
+    for i, slack in enumerate(slacks):
         if margins[i] < -slack:
             numbers["failure"] = (
                 f"contact {i}: G_i^T d is not in the polar cone (polar margin {margins[i]:.6g} < -{slack:.3g})"
             )
             return numbers
     numbers["holds"] = True
+    numbers["strict"] = all(m > slack for m, slack in zip(margins, slacks))
     return numbers
 
 

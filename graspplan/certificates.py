@@ -80,13 +80,7 @@ def certify(contacts: ContactSet, margin: MarginSolution | None = None, toleranc
             # strictly inside every polar cone (beyond the checks' slack): then no internal force can
             # have a positive margin (d^T G x < 0 for x inside the cones, yet G x = 0), so the margin
             # SOCP would agree; on a polar cone's boundary (a null vector of G^T, say) the SOCP decides
-            c = grasp_map(contacts).T @ d
-            offsets = contacts.offsets
-            strict = all(
-                numbers["polar_margin"][i] > tolerances.certificate * (1.0 + np.linalg.norm(c[offsets[i] : offsets[i + 1]]))
-                for i in range(contacts.count)
-            )
-            if numbers["holds"] and strict:
+            if numbers["holds"] and numbers["strict"]:
                 return False, _negative_certificate(frame, "worst_direction", d, numbers)
     margin = solve_margin(contacts, tolerances) if margin is None else margin
     G = grasp_map(contacts)
