@@ -130,10 +130,11 @@ def _failed(entry: JobEntry, error: str, seconds) -> JobReport:
     return JobReport(str(entry.file), entry.name, entry.kind, FAILED, None, None, None, seconds, error, entry.content_hash)
 
 
-def _skipped(entry: JobEntry, document: dict) -> JobReport:
+def _skipped(entry: JobEntry, document: dict, status: str = SKIPPED) -> JobReport:
+    """The row of a job whose current result ``document`` is in OUTDIR (read from its batch block)."""
     block = document[BATCH_KEY]
     return JobReport(
-        str(entry.file), entry.name, entry.kind, SKIPPED, entry.output.name,
+        str(entry.file), entry.name, entry.kind, status, entry.output.name,
         block.get("best_quality"), block.get("force_closure"), None, "", entry.content_hash,
     )  # fmt: skip
 
@@ -142,13 +143,7 @@ def _unrecorded(entry: JobEntry) -> JobReport:
     """The row of a queued job the loop did not record: done when its result was written whole
     (Ctrl-C can land between writing a job's result and recording it), else interrupted."""
     document = current_result(entry)
-    if document is None:
-        return _interrupted(entry)
-    block = document[BATCH_KEY]
-    return JobReport(
-        str(entry.file), entry.name, entry.kind, DONE, entry.output.name,
-        block.get("best_quality"), block.get("force_closure"), None, "", entry.content_hash,
-    )  # fmt: skip
+    return _interrupted(entry) if document is None else _skipped(entry, document, DONE)
 
 
 def _interrupted(entry: JobEntry) -> JobReport:
