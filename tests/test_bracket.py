@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from epsilon_helpers import closed_grasp, gauge_by_program
 
+from graspplan.quality.epsilon import bracket as bracket_module
 from graspplan.quality.epsilon import worst_direction as wd
 from graspplan.quality.epsilon.bracket import WIDTH, bracket, polytope_search, pyramid_wrenches
 from graspplan.quality.epsilon.support_function import SupportFunction
@@ -87,3 +88,23 @@ def test_the_recheck_search_recovers_a_missed_minimum(rng):
     assert poor is not None, "no second local minimum from 200 seeds"
     found = polytope_search(support, poor)
     assert found.value == pytest.approx(best.value, rel=1e-9)
+
+
+@pytest.mark.parametrize("count,seed", [(3, 8), (3, 27), (4, 16)])
+def test_refinements_at_the_nearest_facets_close_a_bracket_the_first_polygons_leave_wide(count, seed, monkeypatch):
+    """Grasps whose first focused polygons leave the bracket wider than WIDTH (a second low basin
+    where the five uniform edges are too coarse): the refinements at the nearest facets' touching
+    angles close it, still a lower bound (the dense-sphere minimum and the exact value above it),
+    where the former fallback to 32 uniform edges alone did not (three-contact polytopes
+    enumerated, the four-contact one Qhull's)."""
+    support = SupportFunction(closed_grasp("pcwf", count, seed), "l1")
+    worst = wd.worst_direction(support)
+    interval = bracket(support, worst)
+    assert interval.rounds > 1
+    assert interval.upper - interval.lower <= WIDTH * interval.upper
+    assert 0 < interval.lower <= _dense_sphere_minimum(support) * (1 + 1e-12)
+    monkeypatch.setattr(bracket_module, "REFINEMENTS", 0)
+    monkeypatch.setattr(bracket_module, "QHULL_REFINEMENTS", 0)
+    former = bracket(support, worst)
+    assert former.upper - former.lower > WIDTH * former.upper
+    assert former.lower < interval.lower

@@ -53,8 +53,11 @@ def kernels_cached(module=None, names=ENTRY_POINTS) -> bool:
         from ..solvers import conic_kernels
         from .epsilon import kernels as module
 
-        # the worst-direction kernels call the conic solver, cached in its own module's folder
-        if not _dispatcher_cached(conic_kernels.conic_solve):
+        from .epsilon import polygon_kernels
+
+        # the worst-direction kernels call the conic solver, cached in its own module's folder;
+        # the L1 bracket of three point contacts enumerates its facets on its own kernel
+        if not (_dispatcher_cached(conic_kernels.conic_solve) and _dispatcher_cached(polygon_kernels.enumerate_facets)):
             return False
     return all(_dispatcher_cached(getattr(module, name)) for name in names)
 

@@ -21,7 +21,7 @@ import numpy as np
 from ...contact_models import groups
 from ...contacts import ContactSet, grasp_map
 from ...vectors import tangent_bases
-from .polygon_hull import polygon_facets
+from .polygon_hull import Facets, polygon_facets
 from .support_function import Budget, SupportFunction
 from .worst_direction import WorstDirection, refine, seed_directions
 
@@ -48,11 +48,14 @@ def inradius(points: np.ndarray):
     return max(0.0, float(np.min(-offsets))), hull
 
 
-def inscribed_polytope(contacts: ContactSet, edges: int, focus: np.ndarray | None = None, levels: int = 12):
+def inscribed_polytope(contacts: ContactSet, edges: int, focus: np.ndarray | None = None, levels: int = 12, compiled: bool = False,
+                        extra=None):
     """The wrenches (m, 6) of :func:`pyramid_wrenches` and their hull's facets: enumerated for three
     contacts whose inscribed polygons are planar (PCWF: :func:`polygon_facets`, about 5 times faster
     than Qhull on the 96 points of 32-gons, benchmarks/bench_bracket.py --hulls), else, or where the enumeration cannot vouch for every
-    facet, Qhull. Returns ``(wrenches, radius, hull)`` like :func:`inradius` (the wrenches in
+    facet, Qhull; ``compiled`` enumerates on the numba kernel; ``extra`` (a list of k angle arrays
+    in the frames of :func:`~graspplan.vectors.tangent_bases`, optional) adds edges to the
+    polygons (:func:`_facet_angles`). Returns ``(wrenches, radius, hull)`` like :func:`inradius` (the wrenches in
     another order, duplicates dropped, when enumerated)."""
     if contacts.count == 3:
         G = grasp_map(contacts)
@@ -63,7 +66,7 @@ def inscribed_polytope(contacts: ContactSet, edges: int, focus: np.ndarray | Non
         centres, axes, angles = [], [], []
         for i, model in enumerate(contacts.models):
             polygon = model.behaviour.inscribed_polygon(
-                nu[i], bases[i], contacts.mu[i], uniform, None if focus is None else focus[i], edges, levels
+                nu[i], bases[i], contacts.mu[i], _with(uniform, extra, i), None if focus is None else focus[i], edges, levels
             )
             if polygon is None:
                 break
@@ -72,11 +75,15 @@ def inscribed_polytope(contacts: ContactSet, edges: int, focus: np.ndarray | Non
             axes.append(polygon[1] @ block.T)
             angles.append(polygon[2])
         else:
-            points, facets = polygon_facets(np.array(centres), np.array(axes), angles)
+            points, facets = polygon_facets(np.array(centres), np.array(axes), angles, compiled=compiled)
             if facets is not None:
                 return points, max(0.0, float(np.min(-facets.equations[:, -1]))), facets
-    wrenches = pyramid_wrenches(contacts, edges, focus=focus, levels=levels)
+    wrenches = pyramid_wrenches(contacts, edges, focus=focus, levels=levels, extra=extra)
     return (wrenches, *inradius(wrenches))
+
+
+def _with(uniform: np.ndarray, extra, i: int) -> np.ndarray:
+    return uniform if extra is None or not len(extra[i]) else np.concatenate([uniform, extra[i]])
 
 
 @dataclass(frozen=True)
@@ -160,10 +167,18 @@ def bracket(
 
 
 FACET_SEEDS = 6  # distinct nearest-facet normals searched from (L1 bracket)
-#: the L1 bracket's inscribed polygons: (uniform edges, focus levels) tried in turn until the
-#: relative width is at most ``WIDTH`` (measured in benchmarks/bench_bracket.py: (5, 3) gives
-#: 1e-4 to 1e-6 on most 3-7 contact grasps at a tenth of the cost of 32 uniform edges)
-FOCUS_STAGES = ((5, 3),)
+#: the L1 bracket's inscribed polygons: (uniform edges, focus levels) of the first stage, and of
+#: each refinement after it (measured in benchmarks/bench_bracket.py: (5, 3) gives 1e-4 to 1e-6
+#: on most 3-7 contact grasps at a tenth of the cost of 32 uniform edges)
+FOCUS_STAGES = ((5, 3), (8, 4))
+#: refinements of the L1 bracket after its first stage, each adding edges where the last
+#: polytope's facets nearest the origin touch the polygons (:func:`_facet_angles`), before the
+#: uniform pyramids of the last resort
+REFINEMENTS = 3
+FACET_FOCUS = (4, 2)  # nearest-facet normals refocused on per refinement, focus levels around each
+#: the same for a polytope that Qhull builds (4 or more contacts): Qhull's cost grows steeply with
+#: the points, so a refinement adds fewer, to the first stage's polygons
+QHULL_REFINEMENTS, QHULL_FACET_FOCUS = 2, (2, 1)
 WIDTH = 1e-3
 
 
@@ -178,31 +193,89 @@ def _tangential_forces(support: SupportFunction, force: np.ndarray) -> np.ndarra
     return out
 
 
+def _nearest_normals(hull, count: int, below: float = np.inf) -> list:
+    """``(unit normal, distance)`` of the facets nearest the origin (nearer than ``below``),
+    normals mutually more than 0.1 rad apart, at most ``count``."""
+    order = np.argsort(-hull.equations[:, -1], kind="stable")
+    chosen = []
+    for index in order:
+        distance = -hull.equations[index, -1]
+        if distance >= below or len(chosen) >= count:
+            break
+        normal = hull.equations[index, :-1]
+        if all(normal @ other < np.cos(0.1) for other, _ in chosen):
+            chosen.append((normal, distance))
+    return chosen
+
+
+def _facet_angles(support: SupportFunction, hull, below: float, edges: int, focus=FACET_FOCUS, known=None) -> list:
+    """Per contact, new edge angles (in the frames of :func:`tangent_bases`) where the ``focus[0]``
+    polytope facets nearest the origin (nearer than ``below``) can touch its polygon: the angle of
+    its slice's maximiser at the facet's normal n, with ``focus[1]`` levels of edges
+    ``+- (pi / edges) 2^-j`` around it. Only contacts whose slice reaches the facet's hyperplane
+    (``raw_i(n)`` at least the facet's distance: no vertex of a polygon lies beyond its slice's
+    support) are refined, and an angle within half the finest step of one in ``known`` (per
+    contact) or already added is left out."""
+    contacts = support.contacts
+    nu = -contacts.normals
+    bases = tangent_bases(nu)
+    steps = (np.pi / edges) * 0.5 ** np.arange(1, focus[1] + 1)
+    out = [list(angles) for angles in known] if known is not None else [[] for _ in range(contacts.count)]
+    added = [[] for _ in range(contacts.count)]
+    for normal, distance in _nearest_normals(hull, focus[0], below):
+        raw = support.raw(normal[None, :])[0][0]
+        forces = _tangential_forces(support, support.slice_forces(normal).sum(axis=0))
+        for i in range(contacts.count):
+            along = forces[i] @ bases[i]
+            if raw[i] < distance or not np.linalg.norm(along) > 0:
+                continue
+            centre = float(np.arctan2(along[1], along[0]))
+            taken = np.array(out[i] + added[i])
+            if len(taken) and np.min(np.abs(np.angle(np.exp(1j * (taken - centre))))) < 0.5 * steps[-1]:
+                continue
+            added[i].extend([centre, *(centre + steps), *(centre - steps)])
+    return [np.array(angles, dtype=float) for angles in added]
+
+
 def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance: float, uniform_edges: int) -> Bracket:
     """L1 with FPC and PCWF contacts: the lower end is the inradius of the hull of the wrenches of
     polygons inscribed in the contacts' unit-normal-force slices (every such wrench lies in K, so
     the hull lies in K), each polygon refined around the worst force's angle at that contact
     (:func:`pyramid_wrenches` ``focus``), where the inscribed polygon's chord loss decides the
-    bound. Qhull's cost grows with the product of the contacts' polygon sizes, so a few uniform
-    edges and a few focus levels are tried first, finer ones only when the width is above
-    ``WIDTH``; the uniform ``uniform_edges`` pyramids are the last resort (the former method).
-    The upper end is ``h(d*)``, after a local search from the nearest facets' normals, which
-    catches a global minimum the seeded search missed (the polygons are then refocused there)."""
+    bound. The hull's cost grows with the product of the contacts' polygon sizes, so the first
+    stage has few edges (:data:`FOCUS_STAGES`); while the width is above ``WIDTH``, each of
+    ``REFINEMENTS`` further stages adds edges where the facets nearest the origin touch the
+    polygons (:func:`_facet_angles`: a second low basin the coarse polygons cut off), and the
+    uniform ``uniform_edges`` pyramids are the last resort (they depend on the contacts alone: on a
+    symmetric grasp, whose worst directions are many, the focused stages follow whichever one the
+    search found, and where they fail the bound still does not depend on that choice).
+    The upper end is ``h(d*)``. Where the first stage leaves the bracket wider than ``WIDTH``, a
+    local search from its nearest facets' normals runs once (it catches a global minimum the
+    seeded search missed, which is what a wide bracket most often means; the polygons are then
+    refocused there); a bracket already within ``WIDTH`` is certified as it stands."""
     upper = worst.value
     lower = 0.0
     points = 0
     searched = False
-    stages = [(edges, levels, True) for edges, levels in FOCUS_STAGES] + [(uniform_edges, 0, False)]
-    stage = rounds = 0
-    while stage < len(stages):
-        edges, levels, focused = stages[stage]
+    target = max(WIDTH, tolerance)
+    (edges, levels), (fine_edges, fine_levels) = FOCUS_STAGES
+    extra = [np.zeros(0) for _ in range(support.contacts.count)]
+    rounds = refined = 0
+    while True:
         rounds += 1
-        focus = _tangential_forces(support, worst.force) if focused else None
-        wrenches, radius, hull = inscribed_polytope(support.contacts, edges, focus=focus, levels=max(levels, 1))
+        last = refined > REFINEMENTS
+        if last:  # the uniform pyramids alone: the former method, which no focus or facet moves
+            edges, levels, extra = uniform_edges, 0, None
+        focus = None if last else _tangential_forces(support, worst.force)
+        wrenches, radius, hull = inscribed_polytope(
+            support.contacts, edges, focus=focus, levels=max(levels, 1), compiled=support.compiled, extra=extra
+        )
         scale = float(np.max(np.linalg.norm(wrenches, axis=1)))
         if radius - 1e-12 * scale > lower:
             lower, points = radius - 1e-12 * scale, len(wrenches)
-        if hull is not None and not searched:
+        if upper - lower <= target * upper or last or hull is None:
+            break
+        if not searched:
             # the normals of the facets nearest the origin point into the basins of the worst
             # directions (the polytope is close to the exact body): a local search from each
             # catches a global minimum the seeded search missed
@@ -210,13 +283,18 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             found = _search_from_facets(support, worst, hull)
             if found.value < worst.value:
                 worst, upper = found, found.value
-                if focused:
-                    continue  # the same polygons again, refocused at the new worst force
-        if upper - lower <= max(WIDTH, tolerance) * upper:
-            break
-        stage += 1
+                continue  # the same polygons again, refocused at the new worst force
+        below = upper * (1.0 - target)
+        refined += 1
+        if isinstance(hull, Facets):
+            more = _facet_angles(support, hull, below, fine_edges, known=extra)
+            edges, levels = fine_edges, fine_levels
+        else:  # Qhull's
+            more = _facet_angles(support, hull, below, edges, QHULL_FACET_FOCUS, known=extra)
+            if refined > QHULL_REFINEMENTS:
+                refined = REFINEMENTS + 1  # the last resort next
+        extra = [np.concatenate([old, new]) for old, new in zip(extra, more)]
     return Bracket(min(lower, upper), upper, worst, points, rounds)
-
 
 
 def polytope_search(support: SupportFunction, worst: WorstDirection) -> WorstDirection:
@@ -228,7 +306,7 @@ def polytope_search(support: SupportFunction, worst: WorstDirection) -> WorstDir
     the same worst direction as 12 rounds, in a tenth of the time)."""
     if worst.value > 0 and support.budget is Budget.L1 and all(m.behaviour.l1_pyramid for m in support.contacts.models):
         edges, levels = FOCUS_STAGES[0]
-        hull = inscribed_polytope(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels)[2]
+        hull = inscribed_polytope(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels, compiled=support.compiled)[2]
         return worst if hull is None else _search_from_facets(support, worst, hull)
     return bracket(support, worst, max_rounds=RECHECK_ROUNDS).worst
 
@@ -239,16 +317,8 @@ RECHECK_ROUNDS = 2
 def _search_from_facets(support: SupportFunction, worst: WorstDirection, hull, count: int = FACET_SEEDS) -> WorstDirection:
     """Refine from the normals of the facets nearest the origin (mutually more than 0.1 rad
     apart); keep the lowest value found, the given one included."""
-    order = np.argsort(-hull.equations[:, -1], kind="stable")
-    chosen = []
-    for index in order:
-        normal = hull.equations[index, :-1]
-        if all(normal @ other < np.cos(0.1) for other in chosen):
-            chosen.append(normal)
-        if len(chosen) >= count:
-            break
     steps = worst.steps
-    for normal in chosen:
+    for normal, _ in _nearest_normals(hull, count):
         if support.values(normal[None, :])[0] >= worst.value * 1.5:
             continue  # far from the minimum: its basin is not the worst one
         value, direction, force, more = refine(support, normal)
@@ -259,7 +329,7 @@ def _search_from_facets(support: SupportFunction, worst: WorstDirection, hull, c
     return worst
 
 
-def pyramid_wrenches(contacts: ContactSet, edges: int = 8, focus: np.ndarray | None = None, levels: int = 12) -> np.ndarray:
+def pyramid_wrenches(contacts: ContactSet, edges: int = 8, focus: np.ndarray | None = None, levels: int = 12, extra=None) -> np.ndarray:
     """Wrenches of the edges of m-edge pyramids inscribed in each unit-normal-force slice.
 
     PCWF: ``nu + mu (cos t_j e1 + sin t_j e2)``; SFCE: those edges (no torsion) plus the two pure
@@ -267,7 +337,8 @@ def pyramid_wrenches(contacts: ContactSet, edges: int = 8, focus: np.ndarray | N
 
     ``focus`` (k, 3), optional: a tangential direction per contact (the worst direction's
     maximising force); PCWF edges are then added at angles ``theta* +- (pi / m) 2^-j``,
-    j = 1..levels, around it (an adaptive inscribed polygon).
+    j = 1..levels, around it (an adaptive inscribed polygon). ``extra``: more edge angles per
+    contact (see :func:`inscribed_polytope`).
     """
     G = grasp_map(contacts)
     offsets = contacts.offsets
@@ -278,7 +349,8 @@ def pyramid_wrenches(contacts: ContactSet, edges: int = 8, focus: np.ndarray | N
     for i, model in enumerate(contacts.models):
         block = G[:, offsets[i] : offsets[i + 1]]
         edge_forces = model.behaviour.pyramid_forces(
-            nu[i], bases[i], contacts.mu[i], contacts.torsion_mu[i], uniform, None if focus is None else focus[i], edges, levels
+            nu[i], bases[i], contacts.mu[i], contacts.torsion_mu[i], _with(uniform, extra, i), None if focus is None else focus[i], edges,
+            levels,
         )
         wrenches.extend(block @ x for x in edge_forces)
     return np.array(wrenches)

@@ -170,7 +170,7 @@ def _extremes(normals, centres, axes, angles):
     return highest, lowest
 
 
-def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
+def polygon_facets(centres, axes, angles, compiled: bool = False) -> tuple[np.ndarray, Facets | None]:
     """The facets of ``conv(P_0 ∪ P_1 ∪ P_2)`` in R^6, ``P_i`` the convex polygon with vertices
     ``centres[i] + cos t axes[i, 0] + sin t axes[i, 1]`` for t in ``angles[i]`` (the inscribed
     polygon of a point contact with friction: its wrenches, ``axes`` independent).
@@ -179,7 +179,9 @@ def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
     :class:`Facets` (Qhull's equations, facets beyond which the origin lies and facets through it
     included; a facet through more than 6 points may be listed more than once), or None when the
     enumeration cannot vouch for every facet (some combination of points nearly linearly
-    dependent): then Qhull."""
+    dependent): then Qhull. ``compiled`` runs the enumeration on the numba kernel of
+    :mod:`graspplan.quality.epsilon.polygon_kernels` (the same combinations, a stricter
+    independence test; about 10 times faster)."""
     centres, axes = np.asarray(centres, dtype=float), np.asarray(axes, dtype=float)
     polygons, sorted_angles = [], []
     for i in range(len(centres)):
@@ -195,6 +197,15 @@ def polygon_facets(centres, axes, angles) -> tuple[np.ndarray, Facets | None]:
     through_origin = _through_origin(polygons, points)
     if through_origin is None:
         return points, None
+    if compiled:
+        from . import polygon_kernels  # numba: only a compiled support function loads it
+
+        starts = np.cumsum([0] + [len(p) for p in polygons]).astype(np.int64)
+        found, status = polygon_kernels.enumerate_facets(np.ascontiguousarray(points), starts, ON_PLANE, SINGULAR)
+        if status != polygon_kernels.ENUMERATED:
+            return points, None
+        equations = np.vstack([found, through_origin])
+        return points, (Facets(equations) if len(equations) else None)
     blocks = [_edge_edge_edge(polygons), _polygon_edge_vertex(polygons)]
     if any(block is None for block in blocks):
         return points, None

@@ -1,0 +1,230 @@
+"""Compiled enumeration (numba) of the facets of three planar polygons' hull in R^6: the kernel of
+:func:`graspplan.quality.epsilon.polygon_hull.polygon_facets` for compiled support functions.
+
+The same combinations and the same decisions as the numpy enumeration of
+:mod:`graspplan.quality.epsilon.polygon_hull` (read its docstring for why no facet is missed): every
+hyperplane ``n . x = 1`` through an edge of each polygon, and through a whole polygon, an edge of
+another and a vertex of the third, kept where every vertex lies on one side of it. Two things are
+done differently, both on the safe side:
+
+* the null spaces come from a Householder QR of the combination's points instead of an SVD, and a
+  combination is only used when ``1 / (|R|_F |R^-1|_F)`` (a lower bound on the ratio of its
+  smallest to its largest singular value) is above ``SINGULAR``: where the SVD test passes only
+  narrowly, this one may refuse, and the caller then runs Qhull;
+* each candidate is tested against every vertex's dot product (the numpy path evaluates the
+  polygons' sinusoids at the four vertices around their extremes; the two agree to rounding, far
+  below ``ON_PLANE``).
+
+About 10 times faster than the numpy enumeration on the bracket's 33-36 points
+(benchmarks/bench_bracket.py --hulls), because the numpy one is many small batched calls.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["enumerate_facets", "FALLBACK", "ENUMERATED"]
+
+ENUMERATED, FALLBACK = 0, 1  # status codes of enumerate_facets
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _qr_null(rows, singular, n0, null):
+    """For ``rows`` (r, 6) linearly independent: ``n0`` (6,) the minimum-norm solution of
+    ``rows @ n0 = 1`` and ``null`` (6, 6 - r) an orthonormal basis of the rest. False when the
+    rows are not safely independent (``1 / (|R|_F |R^-1|_F) <= singular``)."""
+    r = rows.shape[0]
+    A = rows.T.copy()  # (6, r)
+    Q = np.eye(6)
+    v = np.empty(6)
+    for j in range(r):
+        norm = 0.0
+        for i in range(j, 6):
+            norm += A[i, j] * A[i, j]
+        norm = np.sqrt(norm)
+        if norm == 0.0:
+            return False
+        alpha = -norm if A[j, j] > 0.0 else norm
+        size = 0.0
+        for i in range(j, 6):
+            v[i] = A[i, j]
+        v[j] -= alpha
+        for i in range(j, 6):
+            size += v[i] * v[i]
+        if size == 0.0:
+            continue
+        for c in range(j, r):
+            s = 0.0
+            for i in range(j, 6):
+                s += v[i] * A[i, c]
+            s *= 2.0 / size
+            for i in range(j, 6):
+                A[i, c] -= s * v[i]
+        for row in range(6):
+            s = 0.0
+            for i in range(j, 6):
+                s += Q[row, i] * v[i]
+            s *= 2.0 / size
+            for i in range(j, 6):
+                Q[row, i] -= s * v[i]
+    # R = A[:r, :r] (upper triangular); its inverse by back substitution
+    inverse = np.zeros((r, r))
+    for c in range(r):
+        for i in range(c, -1, -1):
+            s = 1.0 if i == c else 0.0
+            for l in range(i + 1, c + 1):
+                s -= A[i, l] * inverse[l, c]
+            if A[i, i] == 0.0:
+                return False
+            inverse[i, c] = s / A[i, i]
+    frobenius, inverse_frobenius = 0.0, 0.0
+    for i in range(r):
+        for c in range(i, r):
+            frobenius += A[i, c] * A[i, c]
+            inverse_frobenius += inverse[i, c] * inverse[i, c]
+    if not 1.0 / np.sqrt(frobenius * inverse_frobenius) > singular:
+        return False
+    # rows = R^T Q1^T: rows @ n0 = 1 with n0 = Q1 z, R^T z = 1
+    z = np.empty(r)
+    for i in range(r):
+        s = 1.0
+        for l in range(i):
+            s -= A[l, i] * z[l]
+        z[i] = s / A[i, i]
+    for row in range(6):
+        s = 0.0
+        for i in range(r):
+            s += Q[row, i] * z[i]
+        n0[row] = s
+        for i in range(6 - r):
+            null[row, i] = Q[row, r + i]
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _keep(normal, points, reach, out, count):
+    """Append ``normal``'s facet equation to ``out`` when every point is on one side of
+    ``normal . x = 1`` (within ``reach`` times its length); returns the new count, or -1 when
+    the normal is not finite."""
+    length = 0.0
+    for i in range(6):
+        if not np.isfinite(normal[i]):
+            return -1
+        length += normal[i] * normal[i]
+    length = np.sqrt(length)
+    tolerance = reach * length
+    highest, lowest = -np.inf, np.inf
+    for p in range(points.shape[0]):
+        s = 0.0
+        for i in range(6):
+            s += normal[i] * points[p, i]
+        highest = max(highest, s)
+        lowest = min(lowest, s)
+        if highest > 1.0 + tolerance and lowest < 1.0 - tolerance:
+            return count  # points on both sides: not a facet
+    if highest <= 1.0 + tolerance:  # the origin on the hull's side
+        for i in range(6):
+            out[count, i] = normal[i] / length
+        out[count, 6] = -1.0 / length
+        return count + 1
+    if lowest >= 1.0 - tolerance:  # the origin beyond the facet (outside the hull)
+        for i in range(6):
+            out[count, i] = -normal[i] / length
+        out[count, 6] = 1.0 / length
+        return count + 1
+    return count
+
+
+@numba.njit(cache=True, error_model="numpy")
+def enumerate_facets(points, starts, on_plane, singular):
+    """The facet equations ``(n, offset)`` (f, 7) of ``conv(P_0 ∪ P_1 ∪ P_2)`` found among the
+    (2, 2, 2) and (3, 2, 1) combinations, ``P_i = points[starts[i]:starts[i + 1]]`` in angle order
+    (a closed polygon each, at least 3 vertices); and a status, ``FALLBACK`` when some
+    combination is not safely independent or a hyperplane is not finite (then the caller runs
+    Qhull). The (3, 3, 0) hyperplanes through the origin are the caller's."""
+    m = np.array([starts[1] - starts[0], starts[2] - starts[1], starts[3] - starts[2]])
+    reach = 0.0
+    for p in range(points.shape[0]):
+        s = 0.0
+        for i in range(6):
+            s += points[p, i] * points[p, i]
+        reach = max(reach, s)
+    reach = on_plane * np.sqrt(reach)
+    total = m[0] * m[1] * m[2]
+    for w in range(3):
+        for a in range(3):
+            for b in range(3):
+                if w != a and w != b and a != b:
+                    total += m[a] * m[b]
+    out = np.empty((total, 7))
+    count = 0
+    n0 = np.empty(6)
+    null2 = np.empty((6, 2))
+    null1 = np.empty((6, 1))
+    rows4 = np.empty((4, 6))
+    rows5 = np.empty((5, 6))
+    normal = np.empty(6)
+    # (2, 2, 2): an edge of each polygon
+    s0, s1, s2 = starts[0], starts[1], starts[2]
+    for e0 in range(m[0]):
+        for e1 in range(m[1]):
+            for i in range(6):
+                rows4[0, i] = points[s0 + e0, i]
+                rows4[1, i] = points[s0 + (e0 + 1) % m[0], i]
+                rows4[2, i] = points[s1 + e1, i]
+                rows4[3, i] = points[s1 + (e1 + 1) % m[1], i]
+            if not _qr_null(rows4, singular, n0, null2):
+                return out[:0], FALLBACK
+            for e2 in range(m[2]):
+                j, k = s2 + e2, s2 + (e2 + 1) % m[2]
+                aj, ak, bj0, bj1, bk0, bk1 = 1.0, 1.0, 0.0, 0.0, 0.0, 0.0
+                for i in range(6):
+                    aj -= n0[i] * points[j, i]
+                    ak -= n0[i] * points[k, i]
+                    bj0 += points[j, i] * null2[i, 0]
+                    bj1 += points[j, i] * null2[i, 1]
+                    bk0 += points[k, i] * null2[i, 0]
+                    bk1 += points[k, i] * null2[i, 1]
+                det = bj0 * bk1 - bj1 * bk0
+                size = np.sqrt(bj0 * bj0 + bj1 * bj1) * np.sqrt(bk0 * bk0 + bk1 * bk1)
+                if not abs(det) > singular * size:
+                    return out[:0], FALLBACK
+                c0 = (aj * bk1 - ak * bj1) / det
+                c1 = (bj0 * ak - bk0 * aj) / det
+                for i in range(6):
+                    normal[i] = n0[i] + null2[i, 0] * c0 + null2[i, 1] * c1
+                count = _keep(normal, points, reach, out, count)
+                if count < 0:
+                    return out[:0], FALLBACK
+    # (3, 2, 1): a whole polygon (three vertices spread around it), an edge, a vertex
+    for w in range(3):
+        corners = (starts[w], starts[w] + m[w] // 3, starts[w] + (2 * m[w]) // 3)
+        for a in range(3):
+            for b in range(3):
+                if w == a or w == b or a == b:
+                    continue
+                for ea in range(m[a]):
+                    for i in range(6):
+                        rows5[0, i] = points[corners[0], i]
+                        rows5[1, i] = points[corners[1], i]
+                        rows5[2, i] = points[corners[2], i]
+                        rows5[3, i] = points[starts[a] + ea, i]
+                        rows5[4, i] = points[starts[a] + (ea + 1) % m[a], i]
+                    if not _qr_null(rows5, singular, n0, null1):
+                        return out[:0], FALLBACK
+                    for vb in range(m[b]):
+                        p = starts[b] + vb
+                        offset, along, size = 1.0, 0.0, 0.0
+                        for i in range(6):
+                            offset -= n0[i] * points[p, i]
+                            along += null1[i, 0] * points[p, i]
+                            size += points[p, i] * points[p, i]
+                        if not abs(along) > singular * np.sqrt(size):
+                            return out[:0], FALLBACK
+                        for i in range(6):
+                            normal[i] = n0[i] + (offset / along) * null1[i, 0]
+                        count = _keep(normal, points, reach, out, count)
+                        if count < 0:
+                            return out[:0], FALLBACK
+    return out[:count], ENUMERATED
