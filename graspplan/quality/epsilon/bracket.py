@@ -56,7 +56,7 @@ def inscribed_polytope(contacts: ContactSet, edges: int, focus: np.ndarray | Non
     facet, Qhull; ``compiled`` enumerates on the numba kernel; ``extra`` (a list of k angle arrays
     in the frames of :func:`~graspplan.vectors.tangent_bases`, optional) adds edges to the
     polygons (:func:`_facet_angles`). Returns ``(wrenches, radius, hull)`` like :func:`inradius` (the wrenches in
-    another order, duplicates dropped, when enumerated)."""
+    another order, angles closer than ``polygon_hull.MERGE`` merged, when enumerated)."""
     if contacts.count == 3:
         G = grasp_map(contacts)
         offsets = contacts.offsets
@@ -273,14 +273,17 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
         scale = float(np.max(np.linalg.norm(wrenches, axis=1)))
         if radius - 1e-12 * scale > lower:
             lower, points = radius - 1e-12 * scale, len(wrenches)
-        if upper - lower <= target * upper or last or hull is None:
+        if upper - lower <= target * upper or last:
             break
+        if hull is None:  # neither the enumeration nor Qhull built this polytope: the last resort
+            refined = REFINEMENTS + 1
+            continue
         if not searched:
             # the normals of the facets nearest the origin point into the basins of the worst
             # directions (the polytope is close to the exact body): a local search from each
             # catches a global minimum the seeded search missed
             searched = True
-            found = _search_from_facets(support, worst, hull)
+            found = _search_from_facets(support, worst, hull, race=True)
             if found.value < worst.value:
                 worst, upper = found, found.value
                 continue  # the same polygons again, refocused at the new worst force
@@ -314,13 +317,27 @@ def polytope_search(support: SupportFunction, worst: WorstDirection) -> WorstDir
 RECHECK_ROUNDS = 2
 
 
-def _search_from_facets(support: SupportFunction, worst: WorstDirection, hull, count: int = FACET_SEEDS) -> WorstDirection:
+#: the bracket's search from its facets as a race: every normal gets this many unpolished steps,
+#: and the RACE_FINALISTS lowest are refined fully (the recheck's search refines every normal)
+RACE_STEPS, RACE_FINALISTS = 3, 2
+
+
+def _search_from_facets(support: SupportFunction, worst: WorstDirection, hull, count: int = FACET_SEEDS, race: bool = False) -> WorstDirection:
     """Refine from the normals of the facets nearest the origin (mutually more than 0.1 rad
-    apart); keep the lowest value found, the given one included."""
+    apart); keep the lowest value found, the given one included. With ``race``, each normal
+    gets ``RACE_STEPS`` steps first and only the ``RACE_FINALISTS`` lowest go on (a third of the
+    cost; a basin the race drops only leaves the bracket wider, never wrong)."""
     steps = worst.steps
-    for normal, _ in _nearest_normals(hull, count):
-        if support.values(normal[None, :])[0] >= worst.value * 1.5:
-            continue  # far from the minimum: its basin is not the worst one
+    starts = [normal for normal, _ in _nearest_normals(hull, count) if support.values(normal[None, :])[0] < worst.value * 1.5]
+    if race and len(starts) > RACE_FINALISTS:  # (a normal at 1.5 times the value is far from the minimum: its basin is not the worst one)
+        trials = []
+        for normal in starts:
+            trial = refine(support, normal, max_steps=RACE_STEPS, polish=False)
+            steps += trial[3]
+            trials.append(trial)
+        trials.sort(key=lambda trial: trial[0])
+        starts = [trial[1] for trial in trials[:RACE_FINALISTS]]
+    for normal in starts:
         value, direction, force, more = refine(support, normal)
         steps += more
         if value < worst.value * (1.0 - 1e-12):

@@ -38,6 +38,12 @@ ON_PLANE = 1e-9
 SINGULAR = 1e-8
 
 
+#: angles of a polygon closer than this (rad) are one vertex (the later ones dropped: a polygon of
+#: fewer of the same vertices is still inscribed), so that no edge is too short for its
+#: combinations to pass the ``SINGULAR`` test
+MERGE = 1e-6
+
+
 class Facets:
     """Hyperplanes of a hull's facets in Qhull's form: ``equations`` (f, 7), rows ``(n, offset)``
     with ``n`` a unit outward normal and ``n . x + offset <= 0`` on the hull."""
@@ -186,8 +192,8 @@ def polygon_facets(centres, axes, angles, compiled: bool = False) -> tuple[np.nd
     polygons, sorted_angles = [], []
     for i in range(len(centres)):
         t = np.unique(np.mod(np.asarray(angles[i], dtype=float), 2.0 * np.pi))
-        t = t[np.concatenate([[True], np.diff(t) > 1e-12])]
-        if len(t) > 1 and t[-1] - t[0] > 2.0 * np.pi - 1e-12:
+        t = t[np.concatenate([[True], np.diff(t) > MERGE])]
+        if len(t) > 1 and t[-1] - t[0] > 2.0 * np.pi - MERGE:
             t = t[:-1]  # the same angle either side of 0
         sorted_angles.append(t)
         polygons.append(centres[i] + np.cos(t)[:, None] * axes[i, 0] + np.sin(t)[:, None] * axes[i, 1])

@@ -103,10 +103,12 @@ def _qr_null(rows, singular, n0, null):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _keep(normal, points, reach, out, count):
+def _keep(normal, points, reach, out, count, witnesses):
     """Append ``normal``'s facet equation to ``out`` when every point is on one side of
     ``normal . x = 1`` (within ``reach`` times its length); returns the new count, or -1 when
-    the normal is not finite."""
+    the normal is not finite. ``witnesses`` (2,): the last points found beyond and before a
+    rejected candidate's hyperplane, tried first (neighbouring candidates are mostly rejected by
+    the same points), then updated."""
     length = 0.0
     for i in range(6):
         if not np.isfinite(normal[i]):
@@ -115,13 +117,20 @@ def _keep(normal, points, reach, out, count):
     length = np.sqrt(length)
     tolerance = reach * length
     highest, lowest = -np.inf, np.inf
-    for p in range(points.shape[0]):
+    beyond, before = witnesses[0], witnesses[1]
+    for step in range(points.shape[0] + 2):
+        p = witnesses[step] if step < 2 else step - 2
         s = 0.0
         for i in range(6):
             s += normal[i] * points[p, i]
-        highest = max(highest, s)
-        lowest = min(lowest, s)
+        if s > highest:
+            highest = s
+            beyond = p
+        if s < lowest:
+            lowest = s
+            before = p
         if highest > 1.0 + tolerance and lowest < 1.0 - tolerance:
+            witnesses[0], witnesses[1] = beyond, before
             return count  # points on both sides: not a facet
     if highest <= 1.0 + tolerance:  # the origin on the hull's side
         for i in range(6):
@@ -165,6 +174,7 @@ def enumerate_facets(points, starts, on_plane, singular):
     rows4 = np.empty((4, 6))
     rows5 = np.empty((5, 6))
     normal = np.empty(6)
+    witnesses = np.zeros(2, dtype=np.int64)
     # (2, 2, 2): an edge of each polygon
     s0, s1, s2 = starts[0], starts[1], starts[2]
     for e0 in range(m[0]):
@@ -194,7 +204,7 @@ def enumerate_facets(points, starts, on_plane, singular):
                 c1 = (bj0 * ak - bk0 * aj) / det
                 for i in range(6):
                     normal[i] = n0[i] + null2[i, 0] * c0 + null2[i, 1] * c1
-                count = _keep(normal, points, reach, out, count)
+                count = _keep(normal, points, reach, out, count, witnesses)
                 if count < 0:
                     return out[:0], FALLBACK
     # (3, 2, 1): a whole polygon (three vertices spread around it), an edge, a vertex
@@ -224,7 +234,7 @@ def enumerate_facets(points, starts, on_plane, singular):
                             return out[:0], FALLBACK
                         for i in range(6):
                             normal[i] = n0[i] + (offset / along) * null1[i, 0]
-                        count = _keep(normal, points, reach, out, count)
+                        count = _keep(normal, points, reach, out, count, witnesses)
                         if count < 0:
                             return out[:0], FALLBACK
     return out[:count], ENUMERATED
