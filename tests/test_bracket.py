@@ -108,3 +108,27 @@ def test_refinements_at_the_nearest_facets_close_a_bracket_the_first_polygons_le
     former = bracket(support, worst)
     assert former.upper - former.lower > WIDTH * former.upper
     assert former.lower < interval.lower
+
+
+def test_a_grasp_on_the_boundary_of_force_closure_is_bracketed_without_a_polytope():
+    """Random grasps on the ellipsoid (1, 1, 3), mu 0.5 (benchmarks/bench_evaluate.py's), 4 in 60
+    with the worst value at rounding level (about 1e-16: the origin on the wrench body's
+    boundary): no inscribed polytope could certify more than 0 after its rounding margin, so none
+    is built, [0, upper] (they cost 35-40 ms each before, all stages and the last resort)."""
+    from graspplan.contacts import ContactSet
+    from graspplan.surfaces import Ellipsoid
+
+    rng = np.random.default_rng(15)
+    surface = Ellipsoid([1.0, 1.0, 3.0])
+    seen = 0
+    for _ in range(35):
+        sample = surface.random(rng, 3)
+        contacts = ContactSet.uniform(sample.points - surface.center_of_mass, sample.normals, "pcwf", mu=0.5, torque_scale=1.0)
+        support = SupportFunction(contacts, "l1")
+        worst = wd.worst_direction(support)
+        if not 0 < worst.value <= 1e-12 * np.max(np.linalg.norm(support.a, axis=1)):
+            continue
+        seen += 1
+        interval = bracket(support, worst)
+        assert interval.lower == 0.0 and interval.upper == worst.value and interval.rounds == 0
+    assert seen >= 2

@@ -180,6 +180,9 @@ FACET_FOCUS = (4, 2)  # nearest-facet normals refocused on per refinement, focus
 #: the points, so a refinement adds fewer, to the first stage's polygons
 QHULL_REFINEMENTS, QHULL_FACET_FOCUS = 2, (2, 1)
 WIDTH = 1e-3
+#: the margin subtracted from an inscribed polytope's inradius, relative to its largest point
+#: (Qhull's or the enumeration's rounding of the facet equations)
+ROUNDING = 1e-12
 
 
 def _tangential_forces(support: SupportFunction, force: np.ndarray) -> np.ndarray:
@@ -254,6 +257,12 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
     seeded search missed, which is what a wide bracket most often means; the polygons are then
     refocused there); a bracket already within ``WIDTH`` is certified as it stands."""
     upper = worst.value
+    if upper <= ROUNDING * float(np.max(np.linalg.norm(support.a, axis=1))):
+        # every polytope's lower end is its inradius (at most r <= upper) less ROUNDING times its
+        # largest point, which is at least |a_i| (the mean of a polygon's uniform edges, which
+        # every stage has): no polytope can certify more than 0 (r at rounding level: a grasp on
+        # the boundary of force closure)
+        return Bracket(0.0, upper, worst, 0, 0)
     lower = 0.0
     points = 0
     searched = False
@@ -271,8 +280,8 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             support.contacts, edges, focus=focus, levels=max(levels, 1), compiled=support.compiled, extra=extra
         )
         scale = float(np.max(np.linalg.norm(wrenches, axis=1)))
-        if radius - 1e-12 * scale > lower:
-            lower, points = radius - 1e-12 * scale, len(wrenches)
+        if radius - ROUNDING * scale > lower:
+            lower, points = radius - ROUNDING * scale, len(wrenches)
         if upper - lower <= target * upper or last:
             break
         if hull is None:  # neither the enumeration nor Qhull built this polytope: the last resort
