@@ -12,7 +12,8 @@ worst relative width ``(upper - lower) / upper``, and the ratios new / old and n
 Targets (issue 15): 3 contacts <= 5 ms, 4-7 contacts <= 15 ms, width <= 1e-3.
 
 With ``--hulls`` a table of the 3-contact inner polytope's hull: the facets enumerated
-(:func:`~graspplan.quality.epsilon.bracket.inscribed_polytope`) beside Qhull on the same points.
+(:func:`~graspplan.quality.epsilon.bracket.inscribed_polytope`, numpy and compiled) beside Qhull on
+the same points.
 
 With ``--examples`` a second table: the paper's Examples 1-3 from their starts, one start each,
 whole (``stats.seconds``, certification included), and at the reported grasp the recheck now
@@ -104,23 +105,25 @@ def examples_table(repeats):
 
 
 def hulls_table(grasps, repeats):
-    """Three PCWF contacts: the inner polytope's facets enumerated (``inscribed_polytope``) beside
-    Qhull on the same points, for the bracket's two polytopes (32 uniform edges; 5 edges focused
-    3 levels), and the largest difference of the inradius."""
+    """Three PCWF contacts: the inner polytope's facets enumerated (``inscribed_polytope``: numpy,
+    and the compiled kernel that compiled support functions use) beside Qhull on the same points,
+    for the bracket's polytopes (32 uniform edges; 5 edges focused 3 levels; 8 edges focused 4
+    levels, a refinement's base), and the largest difference of the inradius from Qhull's."""
     print("\nthree contacts, the inner polytope's hull: enumerated facets beside Qhull (median ms, ratio; |radius difference|)")
-    header = ["polytope", "enumerated ms", "qhull ms", "enum/qhull", "max |dr|"]
+    header = ["polytope", "numpy ms", "compiled ms", "qhull ms", "compiled/qhull", "max |dr|"]
     print("".join(f"{h:>16}" for h in header))
-    for name, edges, levels, focused in (("32 uniform", 32, 12, False), ("5 + 3 focused", 5, 3, True)):
+    for name, edges, levels, focused in (("32 uniform", 32, 12, False), ("5 + 3 focused", 5, 3, True), ("8 + 4 focused", 8, 4, True)):
         rows = []
         for contacts in grasps:
             support = SupportFunction(contacts, "l1")
             focus = _tangential_forces(support, worst_direction(support).force) if focused else None
             enumerated, (_, radius, _) = best_of(repeats, lambda: inscribed_polytope(contacts, edges, focus=focus, levels=levels))
+            compiled, (_, compiled_radius, _) = best_of(repeats, lambda: inscribed_polytope(contacts, edges, focus=focus, levels=levels, compiled=True))
             qhull, (reference, _) = best_of(repeats, lambda: inradius(pyramid_wrenches(contacts, edges, focus=focus, levels=levels)))
-            rows.append((enumerated, qhull, abs(radius - reference)))
+            rows.append((enumerated, compiled, qhull, max(abs(radius - reference), abs(compiled_radius - reference))))
         a = np.array(rows)
-        print(f"{name:>16}{np.median(a[:, 0]) * 1e3:>16.3g}{np.median(a[:, 1]) * 1e3:>16.3g}"
-              f"{np.median(a[:, 0] / a[:, 1]):>16.3g}{a[:, 2].max():>16.2e}")  # fmt: skip
+        print(f"{name:>16}{np.median(a[:, 0]) * 1e3:>16.3g}{np.median(a[:, 1]) * 1e3:>16.3g}{np.median(a[:, 2]) * 1e3:>16.3g}"
+              f"{np.median(a[:, 1] / a[:, 2]):>16.3g}{a[:, 3].max():>16.2e}")  # fmt: skip
 
 
 def main():
