@@ -14,6 +14,11 @@ Targets (issue 15): 3 contacts <= 5 ms, 4-7 contacts <= 15 ms, width <= 1e-3.
 With ``--hulls`` a table of the 3-contact inner polytope's hull: the facets enumerated
 (:func:`~graspplan.quality.epsilon.bracket.inscribed_polytope`) beside Qhull on the same points.
 
+With ``--l2`` / ``--sfce`` a table of the support-point bracket (:func:`bracket` for the L2 budget,
+and for L1 / LINF with soft fingers): the placed support points now (greedy placement near d*, then
+the nearest facets) beside the former loop (``_former_bracket``: seed directions' support points, 12
+rounds), same grasps, same run, and Example 1's reported grasp (g1 = epsilon_l2 squared).
+
 With ``--examples`` a second table: the paper's Examples 1-3 from their starts, one start each,
 whole (``stats.seconds``, certification included), and at the reported grasp the recheck now
 (``polytope_search``) beside the former one (the full bracket's search), and the analysis of every
@@ -30,7 +35,7 @@ import numpy as np
 
 from graspplan.contacts import ContactSet
 from graspplan.quality.epsilon.bracket import (
-    _search_from_facets, _tangential_forces, bracket, inradius, inscribed_polytope, polytope_search, pyramid_epsilon,
+    _former_bracket, _search_from_facets, _tangential_forces, bracket, inradius, inscribed_polytope, polytope_search, pyramid_epsilon,
     pyramid_wrenches,
 )  # fmt: skip
 from graspplan.quality.epsilon.support_function import SupportFunction
@@ -38,13 +43,13 @@ from graspplan.quality.epsilon.worst_direction import worst_direction
 from graspplan.surfaces import Ellipsoid
 
 
-def closed_grasps(count, number, rng, mu):
+def closed_grasps(count, number, rng, mu, model="pcwf", budget="l1"):
     surface = Ellipsoid([1.0, 1.5, 2.0])
     grasps = []
     while len(grasps) < number:
         sample = surface.random(rng, count)
-        contacts = ContactSet.uniform(sample.points, sample.normals, "pcwf", mu=mu, torque_scale=1.5)
-        if worst_direction(SupportFunction(contacts, "l1")).value > 0.02:
+        contacts = ContactSet.uniform(sample.points, sample.normals, model, mu=mu, torsion_mu=0.3, torque_scale=1.5)
+        if worst_direction(SupportFunction(contacts, budget)).value > 0.02:
             grasps.append(contacts)
     return grasps
 
@@ -123,19 +128,69 @@ def hulls_table(grasps, repeats):
               f"{np.median(a[:, 0] / a[:, 1]):>16.3g}{a[:, 2].max():>16.2e}")  # fmt: skip
 
 
+def example1_contacts():
+    """Example 1's reported grasp (tests/golden/example1_max_transfer.json) as a contact set."""
+    import json
+    from pathlib import Path
+
+    from graspplan.problem import build_problem
+    from graspplan.spec import load_job
+
+    root = Path(__file__).resolve().parents[1]
+    path = root / "configs" / "example1_max_transfer.yaml"
+    problem = build_problem(load_job(path), str(path), path.parent)
+    grasp = json.loads((root / "tests" / "golden" / "example1_max_transfer.json").read_text())["grasps"][0]
+    points = np.array([c["point"] for c in grasp["contacts"]])
+    normals = np.array([c["normal"] for c in grasp["contacts"]])
+    return problem.template.contacts(points, normals, problem.surface.center_of_mass)
+
+
+def support_point_table(cases, number, repeats, mu):
+    """The support-point bracket now beside the former loop: median ms (best of ``repeats``),
+    median and worst relative width, the median time ratio; and Example 1's reported grasp."""
+    print("\nsupport-point brackets (L2; L1 / LINF with soft fingers): now beside the former loop")
+    header = ["model", "budget", "contacts", "exact ms", "new ms", "new width", "new worst", "old ms", "old width", "old worst", "new/old"]
+    print("".join(f"{h:>11}" for h in header))
+    rng = np.random.default_rng(151)
+    for model, budget in cases:
+        for count in (3, 4, 5, 7):
+            rows = []
+            for contacts in closed_grasps(count, number, rng, mu, model, budget):
+                support = SupportFunction(contacts, budget)
+                exact, worst = best_of(1, lambda: worst_direction(support))
+                new, interval = best_of(repeats, lambda: bracket(support, worst))
+                old, former = best_of(repeats, lambda: _former_bracket(support, worst, 1e-6, 12, 8))
+                rows.append((exact, new, 1 - interval.lower / interval.upper, old, 1 - former.lower / former.upper))
+            a = np.array(rows)
+            m = np.median(a, axis=0)
+            cells = [m[0] * 1e3, m[1] * 1e3, m[2], a[:, 2].max(), m[3] * 1e3, m[4], a[:, 4].max(), np.median(a[:, 1] / a[:, 3])]
+            print(f"{model:>11}{budget:>11}{count:>11}" + "".join(f"{c:>11.3g}" for c in cells), flush=True)
+    support = SupportFunction(example1_contacts(), "l2")
+    worst = worst_direction(support)
+    new, interval = best_of(repeats, lambda: bracket(support, worst))
+    old, former = best_of(repeats, lambda: _former_bracket(support, worst, 1e-6, 12, 8))
+    for name, seconds, b in (("now", new, interval), ("former", old, former)):
+        print(f"Example 1's reported grasp, {name}: epsilon_l2 in [{b.lower:.6f}, {b.upper:.6f}] (width {1 - b.lower / b.upper:.3g}), "
+              f"g1 width {1 - (b.lower / b.upper) ** 2:.3g}, {b.points} points, {seconds * 1e3:.0f} ms")
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--grasps", type=int, default=8)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--mu", type=float, default=0.6)
+    parser.add_argument("--l2", action="store_true", help="the support-point bracket of the L2 budget (PCWF, SFCE), now beside the former")
+    parser.add_argument("--sfce", action="store_true", help="the support-point bracket of L1 / LINF with soft fingers, now beside the former")
+    parser.add_argument("--only", action="store_true", help="skip the L1 table (with --l2 / --sfce)")
     parser.add_argument("--examples", action="store_true", help="also the paper's Examples 1-3, whole and in parts")
     parser.add_argument("--hulls", action="store_true", help="also the 3-contact inner polytope: enumerated facets beside Qhull")
     args = parser.parse_args()
     rng = np.random.default_rng(15)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; mu = {args.mu}; {args.grasps} grasps per row")
     header = ["contacts", "exact ms", "new ms", "new width", "new worst", "old ms", "old width", "qhull8 ms", "new/old", "new/qhull8"]
-    print("".join(f"{h:>12}" for h in header))
-    for count in (3, 4, 5, 7):
+    if not args.only:
+        print("".join(f"{h:>12}" for h in header))
+    for count in () if args.only else (3, 4, 5, 7):
         rows = []
         for contacts in closed_grasps(count, args.grasps, rng, args.mu):
             support = SupportFunction(contacts, "l1")
@@ -150,6 +205,9 @@ def main():
         cells = [count, median[0] * 1e3, median[1] * 1e3, median[2], a[:, 2].max(), median[3] * 1e3, median[4], median[5] * 1e3,
                  np.median(a[:, 1] / a[:, 3]), np.median(a[:, 1] / a[:, 5])]  # fmt: skip
         print(f"{cells[0]:>12}" + "".join(f"{c:>12.3g}" for c in cells[1:]))
+    cases = ([("pcwf", "l2"), ("sfce", "l2")] if args.l2 else []) + ([("sfce", "l1"), ("sfce", "linf")] if args.sfce else [])
+    if cases:
+        support_point_table(cases, args.grasps, args.repeats, args.mu)
     if args.hulls:
         hulls_table(closed_grasps(3, args.grasps, np.random.default_rng(16), args.mu), args.repeats)
     if args.examples:

@@ -29,6 +29,7 @@ def _dense_sphere_minimum(support: SupportFunction, count: int = 4000, seed: int
 
 
 CASES = [(*grasp, budget) for grasp in GRASPS for budget in ("l1", "l2") if grasp[:2] != ("sfce", 3) or budget == "l1"]
+CASES += [("sfce", 3, 0, "linf"), ("sfce", 4, 1, "linf"), ("pcwf", 4, 0, "linf"), ("sfce", 4, 1, "l2")]
 
 
 @pytest.mark.parametrize("model,count,seed,budget", CASES)
@@ -87,3 +88,64 @@ def test_the_recheck_search_recovers_a_missed_minimum(rng):
     assert poor is not None, "no second local minimum from 200 seeds"
     found = polytope_search(support, poor)
     assert found.value == pytest.approx(best.value, rel=1e-9)
+
+
+#: (model, contacts, seed, budget): the support-point bracket's fixed set for the width target
+SUPPORT_POINT_WIDTH = [("pcwf", 3, 1, "l2"), ("pcwf", 4, 2, "l2"), ("pcwf", 7, 0, "l2"), ("sfce", 4, 1, "linf")]
+
+
+@pytest.mark.parametrize("model,count,seed,budget", SUPPORT_POINT_WIDTH)
+def test_support_point_bracket_meets_the_width_target(model, count, seed, budget):
+    """L2 (and soft fingers' LINF): the support points placed near d* bring the relative width
+    to WIDTH (the former loop left 1e-3 to 3e-2 on these), and the lower end is still below the
+    dense-sphere minimum."""
+    support = SupportFunction(closed_grasp(model, count, seed), budget)
+    worst = wd.worst_direction(support)
+    interval = bracket(support, worst)
+    assert 0 < interval.upper - interval.lower <= WIDTH * interval.upper
+    assert interval.upper <= worst.value * (1 + 1e-12)
+    assert interval.lower <= _dense_sphere_minimum(support, count=2000) * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("model,budget", [("pcwf", "l2"), ("sfce", "l2"), ("sfce", "l1"), ("sfce", "linf")])
+def test_placed_support_points_lie_in_the_body(model, budget):
+    """Every point the placement uses is a point of K: no direction's exact support value is below
+    its projection (L2: the forces are in the cones with |x| = 1, checked from their definition)."""
+    from graspplan.cones import cone_value, project
+    from graspplan.quality.epsilon.bracket import WIDTH as goal
+    from graspplan.quality.epsilon.bracket import _greedy_points
+
+    contacts = closed_grasp(model, 4, 0)
+    support = SupportFunction(contacts, budget)
+    worst = wd.worst_direction(support)
+    points = _greedy_points(support, worst, worst.value * (1 - goal / 4))
+    assert len(points) > 20
+    D = np.random.default_rng(3).normal(size=(400, 6))
+    D /= np.linalg.norm(D, axis=1)[:, None]
+    assert np.all(D @ points.T <= support.values(D)[:, None] * (1 + 1e-12) + 1e-14)
+    if budget == "l2":  # each point is G x with x = Proj_FC(G^T d) / |Proj_FC(G^T d)|: in FC, unit
+        for d in D[:20]:
+            x = project(contacts, d @ support.G)
+            x /= np.linalg.norm(x)
+            assert np.all(cone_value(contacts, x) >= -1e-14 * np.abs(x).max())
+            assert np.allclose(support.support_points(d[None, :])[0], support.G @ x, rtol=0, atol=1e-14)
+
+
+def test_support_points_batch_matches_one_direction_at_a_time():
+    """The batched support points equal the closed forms direction by direction (``support``
+    and the slice maximisers of ``slice_forces``), for every budget."""
+    D = np.random.default_rng(5).normal(size=(30, 6))
+    for model in ("pcwf", "sfce"):
+        contacts = closed_grasp(model, 4, 1)
+        for budget in ("l1", "l2", "linf"):
+            support = SupportFunction(contacts, budget)
+            expected = []
+            for d in D:
+                if budget == "l1":
+                    raw = support.raw(d[None, :])[0][0]
+                    expected.extend(support.slice_forces(d)[raw > 0] @ support.G.T)
+                else:
+                    value, x = support.support(d)
+                    if value > 0:
+                        expected.append(support.G @ x)
+            assert np.allclose(support.support_points(D), np.array(expected), rtol=0, atol=1e-12)

@@ -14,6 +14,7 @@ Two uses:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,26 +126,145 @@ def bracket(
         return Bracket(0.0, 0.0, worst, 0, 0)
     if support.budget is Budget.L1 and all(m.behaviour.l1_pyramid for m in support.contacts.models):
         return _focused_bracket(support, worst, tolerance, pyramid_edges)
-    seeds = seed_directions(support)
-    # L1 support points lie on the contacts' base circles, whose hull has about (m/k)^k facets
-    # for m points: start coarse there and let the refinement add points where they matter
-    initial = seeds[:24] if support.budget is Budget.L1 else seeds[:100]
-    if max_points is None:
-        max_points = 160 if support.budget is Budget.L2 else 250
-    points = support.support_points(np.vstack([worst.direction[None, :], initial]))
+    return _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_round)
+
+
+#: the support-point bracket's test directions around d*: tangent offsets ``t u`` (u unit) at
+#: radii ``LOCAL_RADII`` (radians, about), in ``LOCAL_DIRECTIONS`` fixed tangent directions
+LOCAL_RADII = 0.03 * 1.5 ** np.arange(10)
+LOCAL_DIRECTIONS = 160
+GLOBAL_TESTS = 600  # fixed random unit directions of R^6 beside the seeds
+GREEDY_LIMIT = 240  # support points the greedy placement may add
+GREEDY_BATCH = 8  # tests given their support points per greedy round (one batch each)
+GREEDY_SHARE = 0.25  # the greedy placement aims at h(d*) (1 - GREEDY_SHARE * WIDTH) on its tests
+MAX_POINTS = 320  # the hull's points: the refinement stops there (Qhull's cost grows fast)
+
+
+@functools.lru_cache(maxsize=1)
+def _test_patterns():
+    rng = np.random.default_rng(20261215)
+    local = rng.normal(size=(LOCAL_DIRECTIONS, 5))
+    local /= np.linalg.norm(local, axis=1)[:, None]
+    far = rng.normal(size=(GLOBAL_TESTS, 6))
+    far /= np.linalg.norm(far, axis=1)[:, None]
+    return local, far
+
+
+def _local_tests(support: SupportFunction, direction: np.ndarray) -> np.ndarray:
+    """Unit directions on shells around ``direction``: tangent offsets at ``LOCAL_RADII``, half
+    of them isotropic and half stretched along the eigenvectors of h's tangent Hessian (finite
+    differences of the support points) by ``sqrt(h / (lambda_k - h))`` clipped to [0.1, 10]: the
+    quadratic model of h on the sphere is then isotropic, so the shells reach as far along a flat
+    direction (lambda near h: K nearly as round as the inscribed ball) as the rise of h asks."""
+    local, _ = _test_patterns()
+    tangent = np.linalg.qr(np.column_stack([direction, np.eye(6)]))[0][:, 1:6]
+    step = 1e-5
+    plus = support.support_points(direction[None, :] + step * tangent.T)
+    minus = support.support_points(direction[None, :] - step * tangent.T)
+    value = float(support.values(direction[None, :])[0])
+    stretch = np.ones(5)
+    axes = np.eye(5)
+    if len(plus) == 5 and len(minus) == 5 and value > 0:
+        hessian = tangent.T @ (plus - minus).T / (2 * step)
+        curvature, axes = np.linalg.eigh(0.5 * (hessian + hessian.T))
+        excess = np.maximum(curvature - value, 1e-4 * value)
+        stretch = np.clip(np.sqrt(value / excess), 0.1, 10.0)
+    half = len(local) // 2
+    shaped = np.vstack([local[:half], (local[half:] * stretch) @ axes.T])
+    offsets = (LOCAL_RADII[:, None, None] * (shaped @ tangent.T)[None]).reshape(-1, 6)
+    tests = direction[None, :] + offsets
+    return tests / np.linalg.norm(tests, axis=1)[:, None]
+
+
+def _greedy_points(support: SupportFunction, worst: WorstDirection, target: float) -> np.ndarray:
+    """Support points placed where the polytope is too low: starting from the support points at
+    d*, the axes and the left singular vectors of G, the test direction whose polytope support
+    ``max_j w_j . d`` falls furthest below ``target`` gets its support point, until none falls
+    below (or ``GREEDY_LIMIT``). The tests are dense near d*, where the inradius is decided, and
+    coarse elsewhere. Every point is a support point, so a point of K."""
+    _, far = _test_patterns()
+    U = np.linalg.svd(support.G)[0]
+    tests = np.vstack([_local_tests(support, worst.direction), far, seed_directions(support)])
+    starts = np.vstack([worst.direction[None, :], np.eye(6), -np.eye(6), U.T, -U.T])
+    wanted = np.full(len(tests), target)
+    points = [support.support_points(starts)]
+    covered = np.max(tests @ points[0].T, axis=1)
+    added = 0
+    while added < GREEDY_LIMIT:
+        deficit = wanted - covered
+        order = np.argsort(-deficit, kind="stable")[: 50 * GREEDY_BATCH]
+        order = order[deficit[order] > 0]
+        if len(order) == 0:
+            break
+        # up to GREEDY_BATCH tests a round, mutually apart by half their angle from d* (the
+        # shells' own spacing): one support-point batch, one update of the polytope's support
+        chosen = []
+        spread = 0.5 * np.arccos(np.clip(tests[order] @ worst.direction, -1.0, 1.0)) + 0.01
+        for position, index in enumerate(order):
+            if all(tests[index] @ tests[other] < np.cos(spread[position]) for other in chosen):
+                chosen.append(index)
+                if len(chosen) >= GREEDY_BATCH:
+                    break
+        new = support.support_points(tests[chosen])
+        covered[chosen] = np.maximum(covered[chosen], wanted[chosen])  # never pick a test twice
+        if len(new) == 0:
+            continue
+        points.append(new)
+        added += len(new)
+        covered = np.maximum(covered, np.max(tests @ new.T, axis=1))
+    return np.vstack(points)
+
+
+def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> Bracket:
+    """The L2 budget's, and L1 / LINF with soft fingers': the hull of support points placed near
+    d* by :func:`_greedy_points`, then refined for up to ``max_rounds`` rounds at the facets
+    nearest the origin (adding the support points in their normal directions; a normal whose h
+    beats the current d* restarts the local search from it) until the relative width is at
+    most ``max(WIDTH, tolerance)``. The margin subtracted from the inradius is ``1e-12`` times
+    the largest point norm, covering the rounding of the facet equations and of the support
+    points (each exact to rounding)."""
+    upper = worst.value
+    goal = max(WIDTH, tolerance)
+    # a test direction below h(d*) is in the basin of a lower minimum: search from it first
+    for _ in range(2):
+        probe = np.vstack([_local_tests(support, worst.direction), _test_patterns()[1]])
+        values = support.values(probe)
+        best = int(np.argmin(values))
+        if not values[best] < upper * (1.0 - 1e-9):
+            break
+        value, direction, force, steps = refine(support, probe[best])
+        if not value < upper:
+            break
+        stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+        worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
+        upper = value
+    points = _greedy_points(support, worst, upper * (1.0 - goal * GREEDY_SHARE))
     lower = 0.0
     rounds = 0
     for rounds in range(1, max_rounds + 1):
         radius, hull = inradius(points)
         if hull is None:  # Qhull failed on these points: keep the last certified bound
+            if rounds == 1:  # (nearly coplanar points, as soft fingers' L1 bodies give): the former loop
+                return _former_bracket(support, worst, tolerance, max_rounds, facets_per_round)
             break
         scale = float(np.max(np.linalg.norm(points, axis=1)))
         lower = max(lower, radius - 1e-12 * scale)
-        if upper - lower <= tolerance * upper or len(points) >= max_points:
+        if upper - lower <= goal * upper or len(points) >= MAX_POINTS:
             break
         distances = -hull.equations[:, -1]
-        nearest = np.argsort(distances)[:facets_per_round]
-        normals = hull.equations[nearest, :-1]
+        order = np.argsort(distances, kind="stable")
+        chosen = []
+        for index in order[: 40 * facets_per_round]:
+            if distances[index] >= upper * (1.0 - goal / 4):
+                break
+            normal = hull.equations[index, :-1]
+            if all(normal @ other < np.cos(0.01) for other in chosen):
+                chosen.append(normal)
+            if len(chosen) >= facets_per_round:
+                break
+        if not chosen:
+            break
+        normals = np.array(chosen)
         values = support.values(normals)
         best = int(np.argmin(values))
         if values[best] < upper * (1.0 - 1e-9):
@@ -155,8 +275,40 @@ def bracket(
                 upper = value
                 normals = np.vstack([normals, direction[None, :]])
         points = np.vstack([points, support.support_points(normals)])
-    count = len(points)
-    return Bracket(min(lower, upper), upper, worst, count, rounds)
+    return Bracket(min(lower, upper), upper, worst, len(points), rounds)
+
+
+def _former_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> Bracket:
+    """The support-point bracket before issue 15's placement (its fallback where Qhull fails on
+    the placed points): seed directions' support points, refined at the nearest facets."""
+    upper = worst.value
+    seeds = seed_directions(support)
+    initial = seeds[:24] if support.budget is Budget.L1 else seeds[:100]
+    max_points = 160 if support.budget is Budget.L2 else 250
+    points = support.support_points(np.vstack([worst.direction[None, :], initial]))
+    lower = 0.0
+    rounds = 0
+    for rounds in range(1, max_rounds + 1):
+        radius, hull = inradius(points)
+        if hull is None:
+            break
+        scale = float(np.max(np.linalg.norm(points, axis=1)))
+        lower = max(lower, radius - 1e-12 * scale)
+        if upper - lower <= tolerance * upper or len(points) >= max_points:
+            break
+        distances = -hull.equations[:, -1]
+        normals = hull.equations[np.argsort(distances)[:facets_per_round], :-1]
+        values = support.values(normals)
+        best = int(np.argmin(values))
+        if values[best] < upper * (1.0 - 1e-9):
+            value, direction, force, steps = refine(support, normals[best])
+            if value < upper:
+                stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+                worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
+                upper = value
+                normals = np.vstack([normals, direction[None, :]])
+        points = np.vstack([points, support.support_points(normals)])
+    return Bracket(min(lower, upper), upper, worst, len(points), rounds)
 
 
 FACET_SEEDS = 6  # distinct nearest-facet normals searched from (L1 bracket)

@@ -35,7 +35,7 @@ MEMORY = 3  # worst directions remembered along a flow, each raced at every eval
 RECHECK_FINALISTS = 4
 NOT_CLOSED = "not force closure: a wrench direction the grasp cannot resist exists"
 METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (compiled interior point, L1 Newton polish; Clarabel for L2)"
-BOUNDS_METHOD = "lower: inradius of the convex hull of points of K (inscribed polygons focused at the worst force for l1 PCWF/FPC, else support points; Qhull); upper: h(d*)"
+BOUNDS_METHOD = "lower: inradius of the convex hull of points of K (inscribed polygons focused at the worst force for l1 PCWF/FPC, else support points placed near the worst direction; Qhull); upper: h(d*)"
 
 
 class WarmStart:

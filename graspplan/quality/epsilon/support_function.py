@@ -155,19 +155,25 @@ class SupportFunction:
         return float(raw[positive].sum()), forces[positive].sum(axis=0)
 
     def support_points(self, D: np.ndarray) -> np.ndarray:
-        """Points of K_U (wrenches G x with x in FC ∩ U) found in the directions D (m, 6).
+        """Points of K_U (wrenches G x with x in FC ∩ U) found in the directions D (m, 6), in one
+        batch.
 
-        For L1 every contact's slice maximiser is admissible, so each direction gives k points
-        (those of contacts with a positive slice support); otherwise one point per direction.
+        For L1 every contact's slice maximiser ``G_i x_i* = a_i + M_i^T u_i`` is admissible, so each
+        direction gives k points (those of contacts with a positive slice support, direction by
+        direction, contacts in order); LINF gives the sum of those of one direction; L2 the
+        wrench ``G x`` of ``x = Proj_FC(G^T d) / |Proj_FC(G^T d)|``. Directions with ``h(d) = 0``
+        give no point.
         """
-        points = []
-        for d in np.atleast_2d(D):
-            if self.budget is Budget.L1:
-                raw = self.raw(d[None, :])[0][0]
-                forces = self.slice_forces(d)[raw > 0]
-                points.extend(forces @ self.G.T)
-            else:
-                value, x = self.support(d)
-                if value > 0:
-                    points.append(self.G @ x)
-        return np.array(points).reshape(-1, 6)
+        D = np.atleast_2d(np.asarray(D, dtype=float))
+        if self.budget is Budget.L2:
+            projected = project(self.contacts, D @ self.G)
+            norms = np.linalg.norm(projected, axis=1)
+            keep = norms > 0
+            return (projected[keep] / norms[keep, None]) @ self.G.T
+        raw, MD, norms = self.raw(D)
+        U = np.divide(MD, norms[:, :, None], out=np.zeros_like(MD), where=norms[:, :, None] > 0)
+        W = self.a[None, :, :] + np.einsum("kjl,mkj->mkl", self.M, U)  # (m, k, 6): G_i x_i*
+        positive = raw > 0
+        if self.budget is Budget.L1:
+            return W[positive]
+        return np.einsum("mk,mkl->ml", positive.astype(float), W)[positive.any(axis=1)]
