@@ -134,10 +134,12 @@ def bracket(
 LOCAL_RADII = 0.03 * 1.5 ** np.arange(10)
 LOCAL_DIRECTIONS = 160
 GLOBAL_TESTS = 600  # fixed random unit directions of R^6 beside the seeds
-GREEDY_LIMIT = 240  # support points the greedy placement may add
+GREEDY_LIMIT = 160  # support points the greedy placement may add
 GREEDY_BATCH = 8  # tests given their support points per greedy round (one batch each)
 GREEDY_SHARE = 0.25  # the greedy placement aims at h(d*) (1 - GREEDY_SHARE * WIDTH) on its tests
-MAX_POINTS = 320  # the hull's points: the refinement stops there (Qhull's cost grows fast)
+PROBE_SEEDS = 5  # local searches from the global tests (other basins)
+PROBE_RISE = 1.06  # ... whose h is at most this times h(d*)
+MAX_POINTS = 200  # the hull's points: the refinement stops there (Qhull's cost grows fast)
 
 
 @functools.lru_cache(maxsize=1)
@@ -225,19 +227,24 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
     points (each exact to rounding)."""
     upper = worst.value
     goal = max(WIDTH, tolerance)
-    # a test direction below h(d*) is in the basin of a lower minimum: search from it first
-    for _ in range(2):
-        probe = np.vstack([_local_tests(support, worst.direction), _test_patterns()[1]])
-        values = support.values(probe)
-        best = int(np.argmin(values))
-        if not values[best] < upper * (1.0 - 1e-9):
+    # other basins: a local search from the lowest global tests (mutually and from d* more than
+    # 0.3 rad apart) whose h is within PROBE_RISE of h(d*); near a max-min optimum several worst
+    # directions are nearly tied (Example 1's reported grasp: five within 0.4 %) and the
+    # screened search may have settled in one that is not the lowest
+    far = _test_patterns()[1]
+    values = support.values(far)
+    chosen = []
+    for index in np.argsort(values, kind="stable"):
+        if values[index] > upper * PROBE_RISE or len(chosen) >= PROBE_SEEDS:
             break
-        value, direction, force, steps = refine(support, probe[best])
-        if not value < upper:
-            break
-        stationarity = float(np.linalg.norm(support.G @ force - value * direction))
-        worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
-        upper = value
+        if far[index] @ worst.direction < np.cos(0.3) and all(far[index] @ far[j] < np.cos(0.3) for j in chosen):
+            chosen.append(index)
+    for index in chosen:
+        value, direction, force, steps = refine(support, far[index])
+        if value < upper * (1.0 - 1e-9):
+            stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+            worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
+            upper = value
     points = _greedy_points(support, worst, upper * (1.0 - goal * GREEDY_SHARE))
     lower = 0.0
     rounds = 0
