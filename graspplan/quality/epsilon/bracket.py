@@ -132,14 +132,16 @@ def bracket(
 #: the support-point bracket's test directions around d*: tangent offsets ``t u`` (u unit) at
 #: radii ``LOCAL_RADII`` (radians, about), in ``LOCAL_DIRECTIONS`` fixed tangent directions
 LOCAL_RADII = 0.03 * 1.5 ** np.arange(10)
-LOCAL_DIRECTIONS = 160
-GLOBAL_TESTS = 600  # fixed random unit directions of R^6 beside the seeds
+LOCAL_DIRECTIONS = 320
+GLOBAL_TESTS = 1200  # fixed random unit directions of R^6 beside the seeds
 GREEDY_LIMIT = 160  # support points the greedy placement may add
-GREEDY_BATCH = 8  # tests given their support points per greedy round (one batch each)
-GREEDY_SHARE = 0.25  # the greedy placement aims at h(d*) (1 - GREEDY_SHARE * WIDTH) on its tests
+GREEDY_BATCH = 8  # points added per greedy round
+GREEDY_CANDIDATES = 256  # candidate support points per round (at the tests furthest below)
+GREEDY_SHARE = 0.1  # the greedy placement aims at h(d*) (1 - GREEDY_SHARE * WIDTH) on its tests
 PROBE_SEEDS = 5  # local searches from the global tests (other basins)
 PROBE_RISE = 1.06  # ... whose h is at most this times h(d*)
-MAX_POINTS = 200  # the hull's points: the refinement stops there (Qhull's cost grows fast)
+COARSE_LEVELS = (0.3, 0.1, 0.03, 0.01)  # the placement's relative shortfalls before the target's
+MAX_POINTS = 300  # the hull's points: the refinement stops there (Qhull's cost grows fast)
 
 
 @functools.lru_cache(maxsize=1)
@@ -158,7 +160,7 @@ def _local_tests(support: SupportFunction, direction: np.ndarray) -> np.ndarray:
     differences of the support points) by ``sqrt(h / (lambda_k - h))`` clipped to [0.1, 10]: the
     quadratic model of h on the sphere is then isotropic, so the shells reach as far along a flat
     direction (lambda near h: K nearly as round as the inscribed ball) as the rise of h asks."""
-    local, _ = _test_patterns()
+    local = _test_patterns()[0]
     tangent = np.linalg.qr(np.column_stack([direction, np.eye(6)]))[0][:, 1:6]
     step = 1e-5
     plus = support.support_points(direction[None, :] + step * tangent.T)
@@ -178,43 +180,57 @@ def _local_tests(support: SupportFunction, direction: np.ndarray) -> np.ndarray:
     return tests / np.linalg.norm(tests, axis=1)[:, None]
 
 
-def _greedy_points(support: SupportFunction, worst: WorstDirection, target: float) -> np.ndarray:
-    """Support points placed where the polytope is too low: starting from the support points at
-    d*, the axes and the left singular vectors of G, the test direction whose polytope support
-    ``max_j w_j . d`` falls furthest below ``target`` gets its support point, until none falls
-    below (or ``GREEDY_LIMIT``). The tests are dense near d*, where the inradius is decided, and
-    coarse elsewhere. Every point is a support point, so a point of K."""
-    _, far = _test_patterns()
+def _initial_tests(support: SupportFunction, worst: WorstDirection) -> np.ndarray:
+    """The placement's test directions: shells around d* (:func:`_local_tests`), the fixed global
+    ones and the seeds."""
+    return np.vstack([_local_tests(support, worst.direction), _test_patterns()[1], seed_directions(support)])
+
+
+def _initial_points(support: SupportFunction, worst: WorstDirection) -> np.ndarray:
+    """Support points at d*, the axes and the left singular vectors of G (a start that spans R^6)."""
     U = np.linalg.svd(support.G)[0]
-    tests = np.vstack([_local_tests(support, worst.direction), far, seed_directions(support)])
-    starts = np.vstack([worst.direction[None, :], np.eye(6), -np.eye(6), U.T, -U.T])
-    wanted = np.full(len(tests), target)
-    points = [support.support_points(starts)]
-    covered = np.max(tests @ points[0].T, axis=1)
-    added = 0
-    while added < GREEDY_LIMIT:
-        deficit = wanted - covered
-        order = np.argsort(-deficit, kind="stable")[: 50 * GREEDY_BATCH]
-        order = order[deficit[order] > 0]
-        if len(order) == 0:
+    return support.support_points(np.vstack([worst.direction[None, :], np.eye(6), -np.eye(6), U.T, -U.T]))
+
+
+def _cover(support: SupportFunction, tests: np.ndarray, target: float, points: np.ndarray, limit: int) -> np.ndarray:
+    """Add support points until the polytope's support ``max_j w_j . d`` is at least ``target``
+    at every test direction (or ``limit`` points were added). Candidates are the support points
+    of the tests furthest below (each covers its own test, as h(d) >= r > target); a round takes,
+    up to ``GREEDY_BATCH`` times, the candidate that lifts the most of the remaining short tests
+    to the target (greedy set cover). Every point is a support point, so a point of K."""
+    covered = np.max(tests @ points.T, axis=1)
+    added = [points]
+    count = 0
+    while count < limit:
+        short = np.flatnonzero(covered < target)
+        if len(short) == 0:
             break
-        # up to GREEDY_BATCH tests a round, mutually apart by half their angle from d* (the
-        # shells' own spacing): one support-point batch, one update of the polytope's support
+        worst_first = short[np.argsort(covered[short], kind="stable")]
+        candidates = support.support_points(tests[worst_first[:GREEDY_CANDIDATES]])
+        if len(candidates) == 0:
+            break
+        lifts = tests[short] @ candidates.T >= target
         chosen = []
-        spread = 0.5 * np.arccos(np.clip(tests[order] @ worst.direction, -1.0, 1.0)) + 0.01
-        for position, index in enumerate(order):
-            if all(tests[index] @ tests[other] < np.cos(spread[position]) for other in chosen):
-                chosen.append(index)
-                if len(chosen) >= GREEDY_BATCH:
-                    break
-        new = support.support_points(tests[chosen])
-        covered[chosen] = np.maximum(covered[chosen], wanted[chosen])  # never pick a test twice
-        if len(new) == 0:
-            continue
-        points.append(new)
-        added += len(new)
+        for _ in range(GREEDY_BATCH):
+            counts = lifts.sum(axis=0)
+            best = int(np.argmax(counts))
+            if counts[best] == 0:
+                break
+            chosen.append(best)
+            lifts[lifts[:, best]] = False
+        if not chosen:
+            break
+        new = candidates[chosen]
+        added.append(new)
+        count += len(new)
         covered = np.maximum(covered, np.max(tests @ new.T, axis=1))
-    return np.vstack(points)
+    return np.vstack(added)
+
+
+def _greedy_points(support: SupportFunction, worst: WorstDirection, target: float) -> np.ndarray:
+    """The placement's first points: :func:`_cover` of :func:`_initial_tests` from
+    :func:`_initial_points`."""
+    return _cover(support, _initial_tests(support, worst), target, _initial_points(support, worst), GREEDY_LIMIT)
 
 
 def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> Bracket:
@@ -245,7 +261,13 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
             stationarity = float(np.linalg.norm(support.G @ force - value * direction))
             worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
             upper = value
-    points = _greedy_points(support, worst, upper * (1.0 - goal * GREEDY_SHARE))
+    target = upper * (1.0 - goal * GREEDY_SHARE)
+    tests = _initial_tests(support, worst)
+    # coarse to fine: where the points run out (MAX_POINTS) before the finest level, as on a
+    # round body whose h is near r everywhere, they are spread over the whole sphere first
+    points = _initial_points(support, worst)
+    for level in (*COARSE_LEVELS, goal * GREEDY_SHARE):
+        points = _cover(support, tests, upper * (1.0 - level), points, MAX_POINTS - len(points))
     lower = 0.0
     rounds = 0
     for rounds in range(1, max_rounds + 1):
@@ -258,30 +280,24 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
         lower = max(lower, radius - 1e-12 * scale)
         if upper - lower <= goal * upper or len(points) >= MAX_POINTS:
             break
-        distances = -hull.equations[:, -1]
-        order = np.argsort(distances, kind="stable")
-        chosen = []
-        for index in order[: 40 * facets_per_round]:
-            if distances[index] >= upper * (1.0 - goal / 4):
-                break
-            normal = hull.equations[index, :-1]
-            if all(normal @ other < np.cos(0.01) for other in chosen):
-                chosen.append(normal)
-            if len(chosen) >= facets_per_round:
-                break
-        if not chosen:
+        # the normals of the facets below the target are where the tests were too sparse: they
+        # join the tests, and the cover runs again (a normal whose h beats h(d*) first restarts
+        # the local search from it)
+        low = hull.equations[-hull.equations[:, -1] < target, :-1]
+        if len(low) == 0:
             break
-        normals = np.array(chosen)
-        values = support.values(normals)
+        values = support.values(low)
         best = int(np.argmin(values))
         if values[best] < upper * (1.0 - 1e-9):
-            value, direction, force, steps = refine(support, normals[best])
+            value, direction, force, steps = refine(support, low[best])
             if value < upper:
                 stationarity = float(np.linalg.norm(support.G @ force - value * direction))
                 worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
                 upper = value
-                normals = np.vstack([normals, direction[None, :]])
-        points = np.vstack([points, support.support_points(normals)])
+                target = upper * (1.0 - goal * GREEDY_SHARE)
+                low = np.vstack([low, direction[None, :]])
+        tests = np.vstack([tests, low])
+        points = _cover(support, tests, target, points, MAX_POINTS - len(points))
     return Bracket(min(lower, upper), upper, worst, len(points), rounds)
 
 
