@@ -163,8 +163,8 @@ def _local_tests(support: SupportFunction, direction: np.ndarray) -> np.ndarray:
     local = _test_patterns()[0]
     tangent = np.linalg.qr(np.column_stack([direction, np.eye(6)]))[0][:, 1:6]
     step = 1e-5
-    plus = support.support_points(direction[None, :] + step * tangent.T)
-    minus = support.support_points(direction[None, :] - step * tangent.T)
+    plus = _points(support, direction[None, :] + step * tangent.T)
+    minus = _points(support, direction[None, :] - step * tangent.T)
     value = float(support.values(direction[None, :])[0])
     stretch = np.ones(5)
     axes = np.eye(5)
@@ -180,6 +180,24 @@ def _local_tests(support: SupportFunction, direction: np.ndarray) -> np.ndarray:
     return tests / np.linalg.norm(tests, axis=1)[:, None]
 
 
+def _points(support: SupportFunction, D: np.ndarray) -> np.ndarray:
+    """The support points of K_U at the directions D: for L1 the slice maximiser of the contact
+    whose slice support is largest (the other contacts' maximisers, which
+    :meth:`SupportFunction.support_points` adds, are points of K too but inside it there, and
+    would bloat the hull k-fold), else :meth:`SupportFunction.support_points`."""
+    if support.budget is not Budget.L1:
+        return support.support_points(D)
+    D = np.atleast_2d(D)
+    raw, MD, norms = support.raw(D)
+    rows = np.arange(len(D))
+    active = np.argmax(raw, axis=1)
+    keep = raw[rows, active] > 0
+    rows, active = rows[keep], active[keep]
+    MD, norms = MD[rows, active], norms[rows, active]
+    U = np.divide(MD, norms[:, None], out=np.zeros_like(MD), where=norms[:, None] > 0)
+    return support.a[active] + np.einsum("mjl,mj->ml", support.M[active], U)  # G_i x_i*
+
+
 def _initial_tests(support: SupportFunction, worst: WorstDirection) -> np.ndarray:
     """The placement's test directions: shells around d* (:func:`_local_tests`), the fixed global
     ones and the seeds."""
@@ -189,7 +207,7 @@ def _initial_tests(support: SupportFunction, worst: WorstDirection) -> np.ndarra
 def _initial_points(support: SupportFunction, worst: WorstDirection) -> np.ndarray:
     """Support points at d*, the axes and the left singular vectors of G (a start that spans R^6)."""
     U = np.linalg.svd(support.G)[0]
-    return support.support_points(np.vstack([worst.direction[None, :], np.eye(6), -np.eye(6), U.T, -U.T]))
+    return _points(support, np.vstack([worst.direction[None, :], np.eye(6), -np.eye(6), U.T, -U.T]))
 
 
 def _cover(support: SupportFunction, tests: np.ndarray, target: float, points: np.ndarray, limit: int) -> np.ndarray:
@@ -206,7 +224,7 @@ def _cover(support: SupportFunction, tests: np.ndarray, target: float, points: n
         if len(short) == 0:
             break
         worst_first = short[np.argsort(covered[short], kind="stable")]
-        candidates = support.support_points(tests[worst_first[:GREEDY_CANDIDATES]])
+        candidates = _points(support, tests[worst_first[:GREEDY_CANDIDATES]])
         if len(candidates) == 0:
             break
         lifts = tests[short] @ candidates.T >= target
