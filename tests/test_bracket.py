@@ -91,14 +91,14 @@ def test_the_recheck_search_recovers_a_missed_minimum(rng):
 
 
 #: (model, contacts, seed, budget): the support-point bracket's fixed set for the width target
-SUPPORT_POINT_WIDTH = [("pcwf", 3, 1, "l2"), ("pcwf", 4, 2, "l2"), ("pcwf", 7, 0, "l2"), ("sfce", 4, 1, "linf")]
+SUPPORT_POINT_WIDTH = [("pcwf", 3, 1, "l2"), ("pcwf", 4, 2, "l2"), ("pcwf", 7, 0, "l2"), ("sfce", 4, 1, "linf"), ("sfce", 5, 1, "l1")]
 
 
 @pytest.mark.parametrize("model,count,seed,budget", SUPPORT_POINT_WIDTH)
 def test_support_point_bracket_meets_the_width_target(model, count, seed, budget):
-    """L2 (and soft fingers' LINF): the support points placed near d* bring the relative width
-    to WIDTH (the former loop left 1e-3 to 3e-2 on these), and the lower end is still below the
-    dense-sphere minimum."""
+    """L2, and soft fingers' LINF and L1: the support points placed near d* bring the relative
+    width to WIDTH (the former loop left 1e-3 to 3e-2 on these, and [0, r] on the SFCE L1 grasp,
+    where Qhull failed on its points), and the lower end is still below the dense-sphere minimum."""
     support = SupportFunction(closed_grasp(model, count, seed), budget)
     worst = wd.worst_direction(support)
     interval = bracket(support, worst)
@@ -149,3 +149,37 @@ def test_support_points_batch_matches_one_direction_at_a_time():
                     if value > 0:
                         expected.append(support.G @ x)
             assert np.allclose(support.support_points(D), np.array(expected), rtol=0, atol=1e-12)
+
+
+def test_verify_rechecks_the_l2_brackets_and_catches_a_tampered_one(tmp_path):
+    """The L2 brackets (bounds: all) of an evaluated grasp pass ``verify``; a lower end raised
+    above the value, or above the support function at a sampled direction, fails it."""
+    import copy
+    import json
+
+    from graspplan.evaluate import evaluate_job
+    from graspplan.result import to_json
+    from graspplan.spec import parse_job
+    from graspplan.verify import verify_result
+
+    job = {
+        "object": {"ellipsoid": {"radii": [1.0, 1.0, 3.0]}},
+        "contacts": {"count": 3, "model": "pcwf", "mu": 1.5},
+        "quality": "max_transfer",
+        "torque_scale": 1.0,
+        "output": {"bounds": "all"},
+    }
+    contacts = {"grasps": [{"contacts": [{"coords": [0.0, 0.0]}, {"coords": [0.0, 2.1]}, {"coords": [0.1, -2.1]}]}]}
+    path = tmp_path / "contacts.json"
+    path.write_text(json.dumps(contacts))
+    document = json.loads(to_json(evaluate_job(parse_job(job, "job.yaml"), path, "job.yaml")))
+    grasp = document["grasps"][0]
+    lower, upper = grasp["bounds"]["epsilon_l2"]
+    assert 0 < lower <= grasp["metrics"]["epsilon_l2"] == upper
+    assert grasp["bounds"]["max_transfer"] == pytest.approx([lower**2, upper**2], rel=1e-12)
+    assert verify_result(document).ok
+    for name, value in (("epsilon_l2", [upper * 1.01, upper * 1.02]), ("max_transfer", [upper**2 * 1.01, upper**2 * 1.02])):
+        tampered = copy.deepcopy(document)
+        tampered["grasps"][0]["bounds"][name] = value
+        report = verify_result(tampered)
+        assert not report.ok and name in report.failure
