@@ -4,10 +4,12 @@ Two uses:
 
 * :func:`bracket`: a certified lower bound on the exact epsilon ``r = min_{|d|=1} h(d)``. Every
   support point ``G x*(d)`` lies in ``K_U`` (x* is an admissible force), so their convex hull P lies
-  in K_U and the inradius of P about the origin is a lower bound on r. Facets nearest the origin
-  are refined by adding the support points in their normal directions; the normal's exact
-  support value ``h(n)`` is an upper bound on r, and a direction with a smaller value than the
-  current worst direction restarts the local search from it.
+  in K_U and the inradius of P about the origin is a lower bound on r. L1 with FPC/PCWF contacts
+  uses inscribed polygons focused at the worst force (:func:`_focused_bracket`); the other budgets
+  and models place support points where the polytope falls short on test directions dense near
+  d* (:func:`_support_point_bracket`), then cover the normals of the facets still below the
+  target; a normal's exact support value ``h(n)`` is an upper bound on r, and a direction with a
+  smaller value than the current worst direction restarts the local search from it.
 * :func:`pyramid_epsilon`: the field's usual Ferrari-Canny L1 epsilon on m-edge pyramids inscribed
   in the friction cones, the baseline of the tests and benchmarks (not a registered metric).
 """
@@ -113,13 +115,12 @@ def bracket(
     facets_per_round: int = 8,
     pyramid_edges: int = 32,
 ) -> Bracket:
-    """Bracket r between the inradius of an inner polytope of support points and ``h(d*)``.
+    """Bracket r between the inradius of an inner polytope of points of K and ``h(d*)``.
 
-    Each round adds the support points in the normal directions of the facets nearest the
-    origin and rebuilds the hull (Qhull's incremental mode breaks down on these nearly
-    degenerate point sets). The margin subtracted
-    from the inradius is ``1e-12`` times the largest point norm, covering Qhull's rounding of the
-    facet equations.
+    L1 with FPC/PCWF contacts: :func:`_focused_bracket`; otherwise :func:`_support_point_bracket`
+    (``max_rounds`` hulls at most; ``max_points`` is no longer used: ``MAX_POINTS`` caps the hull).
+    The margin subtracted from the inradius is ``1e-12`` times the largest point norm, covering
+    Qhull's rounding of the facet equations.
     """
     upper = worst.value
     if upper <= 0:
