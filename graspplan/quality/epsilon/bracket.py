@@ -211,13 +211,17 @@ def _initial_points(support: SupportFunction, worst: WorstDirection) -> np.ndarr
     return _points(support, np.vstack([worst.direction[None, :], np.eye(6), -np.eye(6), U.T, -U.T]))
 
 
-def _cover(support: SupportFunction, tests: np.ndarray, target: float, points: np.ndarray, limit: int) -> np.ndarray:
+def _cover(support: SupportFunction, tests: np.ndarray, target: float, points: np.ndarray, limit: int, covered=None):
     """Add support points until the polytope's support ``max_j w_j . d`` is at least ``target``
     at every test direction (or ``limit`` points were added). Candidates are the support points
     of the tests furthest below (each covers its own test, as h(d) >= r > target); a round takes,
     up to ``GREEDY_BATCH`` times, the candidate that lifts the most of the remaining short tests
-    to the target (greedy set cover). Every point is a support point, so a point of K."""
-    covered = np.max(tests @ points.T, axis=1)
+    to the target (greedy set cover). Every point is a support point, so a point of K.
+
+    ``covered`` (optional): ``max_j w_j . t`` of the tests for ``points``, kept by the caller
+    between calls. Returns ``(points, covered)``."""
+    if covered is None:
+        covered = np.max(tests @ points.T, axis=1)
     added = [points]
     count = 0
     while count < limit:
@@ -243,13 +247,13 @@ def _cover(support: SupportFunction, tests: np.ndarray, target: float, points: n
         added.append(new)
         count += len(new)
         covered = np.maximum(covered, np.max(tests @ new.T, axis=1))
-    return np.vstack(added)
+    return np.vstack(added), covered
 
 
 def _greedy_points(support: SupportFunction, worst: WorstDirection, target: float) -> np.ndarray:
     """The placement's first points: :func:`_cover` of :func:`_initial_tests` from
     :func:`_initial_points`."""
-    return _cover(support, _initial_tests(support, worst), target, _initial_points(support, worst), GREEDY_LIMIT)
+    return _cover(support, _initial_tests(support, worst), target, _initial_points(support, worst), GREEDY_LIMIT)[0]
 
 
 def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> Bracket:
@@ -285,8 +289,9 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
     # coarse to fine: where the points run out (MAX_POINTS) before the finest level, as on a
     # round body whose h is near r everywhere, they are spread over the whole sphere first
     points = _initial_points(support, worst)
+    covered = None
     for level in (*COARSE_LEVELS, goal * GREEDY_SHARE):
-        points = _cover(support, tests, upper * (1.0 - level), points, MAX_POINTS - len(points))
+        points, covered = _cover(support, tests, upper * (1.0 - level), points, MAX_POINTS - len(points), covered)
     lower = 0.0
     rounds = 0
     for rounds in range(1, max_rounds + 1):
@@ -316,7 +321,8 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
                 target = upper * (1.0 - goal * GREEDY_SHARE)
                 low = np.vstack([low, direction[None, :]])
         tests = np.vstack([tests, low])
-        points = _cover(support, tests, target, points, MAX_POINTS - len(points))
+        covered = np.concatenate([covered, np.max(low @ points.T, axis=1)])
+        points, covered = _cover(support, tests, target, points, MAX_POINTS - len(points), covered)
     return Bracket(min(lower, upper), upper, worst, len(points), rounds)
 
 
