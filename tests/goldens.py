@@ -9,6 +9,7 @@ from pathlib import Path
 
 from graspplan.evaluate import evaluate_job
 from graspplan.result import clean
+from graspplan.quality.epsilon.bracket import WIDTH
 from graspplan.spec import load_job
 
 
@@ -60,10 +61,22 @@ def metric_differences(config: Path, golden_path: Path) -> list:
                 for name in list(theirs):
                     if _fell_back(mine.get(name), name) or _fell_back(theirs.get(name), name):
                         mine.pop(name, None), theirs.pop(name, None)
+                # the support-point bracket (L2, LINF, soft fingers) stops once its width is at most
+                # WIDTH, and its greedy placement is a discrete choice: on a symmetric grasp (Example
+                # 4) a change in the 12th digit of the contacts moves its lower end within that width
+                models = {contact.get("model") for contact in e.get("contacts", [])}
+                for name in [n for n in theirs if _support_point_bracket(n, models)]:
+                    found += _compare(mine.pop(name, None), theirs.pop(name), f".grasps[{g}].bounds.{name}", size, WIDTH)
             found += _compare(mine, theirs, f".grasps[{g}].{section}", size, OTHER_RTOL)
     if len(actual["grasps"]) != len(expected["grasps"]):
         found.append(f".grasps: {len(actual['grasps'])} evaluated, golden {len(expected['grasps'])}")
     return found
+
+
+def _support_point_bracket(name: str, models: set) -> bool:
+    """Whether the bracket of metric ``name`` comes from the support-point placement (every budget
+    but L1 with only FPC / PCWF contacts, whose focused polygons move smoothly with the contacts)."""
+    return name not in ("epsilon_l1", "max_normal_force") or not models <= {"fpc", "pcwf"}
 
 
 def _fell_back(interval, name: str) -> bool:
