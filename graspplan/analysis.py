@@ -47,8 +47,12 @@ def applicable_metrics(models, task=None) -> list[str]:
 
 
 #: metrics whose certified bracket every result carries (``output.bounds: epsilon_l1``, the
-#: default); ``output.bounds: all`` brackets every metric found by a nonconvex search.
+#: default), beside the job's own quality metric; ``output.bounds: all`` brackets every metric
+#: found by a nonconvex search.
 BRACKETED = ("epsilon_l1", "max_normal_force")
+#: metrics that are one computation: bracketing one brackets the others (g1 is epsilon_l2 squared,
+#: g2 is 1 / epsilon_l1), so that their values stay consistent (verify checks that they are)
+SAME_BRACKET = {"max_transfer": ("epsilon_l2",), "epsilon_l2": ("max_transfer",), "max_normal_force": ("epsilon_l1",), "epsilon_l1": ("max_normal_force",)}
 
 
 def analyse(
@@ -58,6 +62,7 @@ def analyse(
     compiled: bool = True,
     tolerances: Tolerances = DEFAULT,
     task=None,
+    quality: str | None = None,
 ) -> Analysis:
     """Every applicable metric (or those named), their brackets and the force-closure certificate.
 
@@ -79,15 +84,20 @@ def analyse(
         The run's: every metric and the certificate are computed with them (strict mode included).
     task : TaskWrenches or None
         The job's task wrenches (:mod:`graspplan.quality.task`): the task metrics apply with them.
+    quality : str or None
+        The job's quality function: its metric is bracketed too unless ``brackets`` is "none" (the
+        value a search reports as the grasp's quality is then always certified, whatever
+        ``output.bounds`` adds).
     """
     names = applicable_metrics(contacts.models, task) if names is None else list(names)
+    own = () if quality is None else (quality, *SAME_BRACKET.get(quality, ()))
     metrics, bounds, reasons = {}, {}, {}
     functions = {}
     separating = None  # an epsilon's worst direction at radius 0: a candidate negative certificate
     for name in names:
         function = functions[name] = quality_registry.get(name, compiled=compiled, tolerances=tolerances, task=task)
         try:
-            bracket = brackets == "all" or (brackets != "none" and name in BRACKETED)
+            bracket = brackets == "all" or (brackets != "none" and (name in BRACKETED or name in own))
             evaluation = function.evaluate(contacts, gradient=False, bounds=bracket)
         except (SolverError, np.linalg.LinAlgError) as error:
             metrics[name] = None

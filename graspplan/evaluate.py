@@ -264,7 +264,8 @@ def evaluate_grasps(problem, job: Job, raw: list, first: int, settings: _Setting
         contacts = template.contacts(points, normals, surface.center_of_mass)
         quality = problem.quality
         brackets = job.output.bounds if settings.bounds else "none"
-        analysis = analyse(contacts, names, brackets, compiled=problem.compiled, tolerances=settings.tolerances, task=problem.task)
+        analysis = analyse(contacts, names, brackets, compiled=problem.compiled, tolerances=settings.tolerances, task=problem.task,
+                           quality=quality.name)
         coords = surface.coords_of(points) if surface.has_coords else None
         record = {"rank": g + 1}
         if quality.name in analysis.metrics:

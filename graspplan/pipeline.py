@@ -232,7 +232,8 @@ def record_of_start(
     surface = problem.surface
     coords = surface.coords_of(sample.points) if surface.has_coords else None
     analysis = analyse(
-        problem.contacts(sample), brackets=brackets, compiled=problem.compiled, tolerances=tolerances, task=problem.task
+        problem.contacts(sample), brackets=brackets, compiled=problem.compiled, tolerances=tolerances, task=problem.task,
+        quality=problem.quality.name,
     )
     evaluation = result.flow.evaluation
     value, flow_value, reason = evaluation.value, None, evaluation.reason

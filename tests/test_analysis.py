@@ -116,3 +116,21 @@ def test_a_g2_grasp_proven_not_closed_reports_an_infinite_value_not_the_flows_ro
         assert grasp["quality"]["value"] is None and "certificate" in grasp["quality"]["reason"]
         assert grasp["search"]["flow_value"] > 1e15  # what the flow saw, kept apart
     assert verify_result(document).ok
+
+
+def test_the_jobs_own_quality_is_bracketed_with_the_default_bounds():
+    """``output.bounds: epsilon_l1`` (the default) brackets epsilon_l1 and g2, and the job's own
+    quality with the metric that is the same computation (g1 and epsilon_l2): the value reported
+    as the grasp's quality is certified, and g1 stays epsilon_l2 squared (verify checks it)."""
+    from epsilon_helpers import closed_grasp
+
+    contacts = closed_grasp("pcwf", 3, 0)
+    names = ["epsilon_l1", "epsilon_l2", "max_transfer", "max_normal_force"]
+    plain = analyse(contacts, names)
+    assert set(plain.bounds) == {"epsilon_l1", "max_normal_force"}
+    own = analyse(contacts, names, quality="max_transfer")
+    assert set(own.bounds) == set(names)
+    assert own.metrics["max_transfer"] == pytest.approx(own.metrics["epsilon_l2"] ** 2, rel=1e-12)
+    lower, upper = own.bounds["max_transfer"]
+    assert lower <= own.metrics["max_transfer"] == upper
+    assert analyse(contacts, names, brackets="none", quality="max_transfer").bounds == {}

@@ -103,7 +103,9 @@ def test_example4_golden_is_antipodal_and_example5_symmetric():
 def test_reported_quality_is_the_certified_metric():
     """A grasp's quality value is its metric (computed with the bracket); where the flow's own
     evaluation differed it is kept as flow_value, and the grasps stay in order of the reported
-    values; the flows' rechecks keep the two close (1e-3: L2's bracket search sees further)."""
+    values; the flows' rechecks keep the two close (1e-2: L2's bracket search sees further; at
+    Example 1's grasp a dozen minima of h lie within 0.7 %, and the certified g1 is 0.28 % below the
+    flow's race value, docs/quality.md)."""
     from graspplan import quality as registry
     from graspplan.pipeline import reported_order
 
@@ -115,7 +117,7 @@ def test_reported_quality_is_the_certified_metric():
                 assert quality["value"] == pytest.approx(grasp["metrics"][quality["name"]], rel=1e-9)
             if "flow_value" in grasp["search"]:
                 assert grasp["search"]["flow_value"] != quality["value"]
-                assert grasp["search"]["flow_value"] == pytest.approx(quality["value"], rel=1e-3)
+                assert grasp["search"]["flow_value"] == pytest.approx(quality["value"], rel=1e-2)
         sign = 1 if document["grasps"][0]["quality"]["sense"] == "minimise" else -1
         values = [sign * g["quality"]["value"] for g in document["grasps"]]
         assert values == sorted(values)
