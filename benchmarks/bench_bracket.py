@@ -35,10 +35,8 @@ import time
 import numpy as np
 
 from graspplan.contacts import ContactSet
-from graspplan.quality.epsilon.bracket import (
-    _former_bracket, _search_from_facets, _tangential_forces, bracket, inradius, inscribed_polytope, polytope_search, pyramid_epsilon,
-    pyramid_wrenches,
-)  # fmt: skip
+from graspplan.quality.epsilon.bracket import _former_bracket, _search_from_facets, _tangential_forces, bracket, polytope_search
+from graspplan.quality.epsilon.inscribed import inradius, inscribed_polytope, pyramid_epsilon, pyramid_wrenches
 from graspplan.quality.epsilon.support_function import SupportFunction
 from graspplan.quality.epsilon.worst_direction import worst_direction
 from graspplan.surfaces import Ellipsoid

@@ -25,7 +25,8 @@ from graspplan.contacts import ContactSet
 from graspplan.flow import FlowSettings, gradient_flow
 from graspplan.multistart import run_starts, start_samples
 from graspplan.problem import build_problem, initial_sample
-from graspplan.quality.epsilon.bracket import bracket, pyramid_epsilon
+from graspplan.quality.epsilon.bracket import bracket
+from graspplan.quality.epsilon.inscribed import pyramid_epsilon
 from graspplan.quality.epsilon.support_function import SupportFunction
 from graspplan.quality.epsilon.worst_direction import worst_direction
 from graspplan.spec import load_job

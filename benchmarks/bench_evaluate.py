@@ -26,7 +26,7 @@ import yaml
 
 from graspplan.contacts import ContactSet
 from graspplan.evaluate import evaluate_job
-from graspplan.quality.epsilon.bracket import pyramid_epsilon
+from graspplan.quality.epsilon.inscribed import pyramid_epsilon
 from graspplan.spec import load_job
 from graspplan.surfaces import Ellipsoid
 

@@ -9,7 +9,8 @@ from epsilon_helpers import closed_grasp, gauge_by_program
 
 from graspplan.quality.epsilon import bracket as bracket_module
 from graspplan.quality.epsilon import worst_direction as wd
-from graspplan.quality.epsilon.bracket import WIDTH, bracket, polytope_search, pyramid_wrenches
+from graspplan.quality.epsilon.bracket import WIDTH, bracket, polytope_search
+from graspplan.quality.epsilon.inscribed import pyramid_wrenches
 from graspplan.quality.epsilon.support_function import SupportFunction
 
 #: (model, contacts, seed): FPC, PCWF and SFCE, 2 to 7 contacts

@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 from graspplan import cones, quality
 from graspplan.contacts import ContactSet
-from graspplan.quality.epsilon.bracket import bracket, pyramid_epsilon
+from graspplan.quality.epsilon.bracket import bracket
+from graspplan.quality.epsilon.inscribed import pyramid_epsilon
 from graspplan.quality.epsilon.support_function import Budget, SupportFunction
 from graspplan.quality.epsilon.worst_direction import worst_direction
 

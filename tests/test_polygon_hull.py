@@ -11,7 +11,9 @@ from epsilon_helpers import closed_grasp
 from graspplan.contacts import ContactSet
 from graspplan.quality.epsilon import bracket as bracket_module
 from graspplan.quality.epsilon import worst_direction as wd
-from graspplan.quality.epsilon.bracket import _tangential_forces, inradius, inscribed_polytope, pyramid_wrenches
+from graspplan.quality.epsilon import inscribed as inscribed_module
+from graspplan.quality.epsilon.bracket import _tangential_forces
+from graspplan.quality.epsilon.inscribed import inradius, inscribed_polytope, pyramid_wrenches
 from graspplan.quality.epsilon.support_function import SupportFunction
 
 
@@ -99,7 +101,7 @@ def test_the_l1_bracket_is_the_same_with_qhull(monkeypatch):
     support = SupportFunction(contacts, "l1")
     worst = wd.worst_direction(support)
     enumerated = bracket_module.bracket(support, worst)
-    monkeypatch.setattr(bracket_module, "polygon_facets", lambda centres, axes, angles, compiled=False: (None, None))
+    monkeypatch.setattr(inscribed_module, "polygon_facets", lambda centres, axes, angles, compiled=False: (None, None))
     qhull = bracket_module.bracket(SupportFunction(contacts, "l1"), worst)
     assert enumerated.lower == pytest.approx(qhull.lower, rel=1e-12)
     assert enumerated.upper == qhull.upper and enumerated.rounds == qhull.rounds

@@ -10,8 +10,8 @@ Two uses:
   d* (:func:`_support_point_bracket`), then cover the normals of the facets still below the
   target; a normal's exact support value ``h(n)`` is an upper bound on r, and a direction with a
   smaller value than the current worst direction restarts the local search from it.
-* :func:`pyramid_epsilon`: the field's usual Ferrari-Canny L1 epsilon on m-edge pyramids inscribed
-  in the friction cones, the baseline of the tests and benchmarks (not a registered metric).
+The inscribed polytopes themselves, and the field's m-edge pyramid epsilon (the tests' and
+benchmarks' baseline), are in :mod:`graspplan.quality.epsilon.inscribed`.
 """
 
 from __future__ import annotations
@@ -22,71 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...contact_models import groups
-from ...contacts import ContactSet, grasp_map
 from ...vectors import tangent_bases
-from .polygon_hull import Facets, polygon_facets
+from .inscribed import inradius, inscribed_polytope
+from .polygon_hull import Facets
 from .support_function import Budget, SupportFunction
 from .worst_direction import WorstDirection, refine, seed_directions
-
-
-def _hull(points: np.ndarray):
-    from scipy.spatial import ConvexHull, QhullError
-
-    try:
-        return ConvexHull(points)
-    except (QhullError, ValueError):
-        return None
-
-
-def inradius(points: np.ndarray):
-    """Inradius about the origin of the convex hull of ``points`` (m, 6), and the hull.
-
-    Returns ``(radius, hull)``; radius 0 when the origin is not strictly inside or the points
-    do not span R^6 (hull None).
-    """
-    hull = _hull(points)
-    if hull is None:
-        return 0.0, None
-    offsets = hull.equations[:, -1]  # facets n . x + offset <= 0 with unit n
-    return max(0.0, float(np.min(-offsets))), hull
-
-
-def inscribed_polytope(contacts: ContactSet, edges: int, focus: np.ndarray | None = None, levels: int = 12, compiled: bool = False,
-                        extra=None):
-    """The wrenches (m, 6) of :func:`pyramid_wrenches` and their hull's facets: enumerated for three
-    contacts whose inscribed polygons are planar (PCWF: :func:`polygon_facets`, about 5 times faster
-    than Qhull on the 96 points of 32-gons, benchmarks/bench_bracket.py --hulls), else, or where the enumeration cannot vouch for every
-    facet, Qhull; ``compiled`` enumerates on the numba kernel; ``extra`` (a list of k angle arrays
-    in the frames of :func:`~graspplan.vectors.tangent_bases`, optional) adds edges to the
-    polygons (:func:`_facet_angles`). Returns ``(wrenches, radius, hull)`` like :func:`inradius` (the wrenches in
-    another order, angles closer than ``polygon_hull.MERGE`` merged, when enumerated)."""
-    if contacts.count == 3:
-        G = grasp_map(contacts)
-        offsets = contacts.offsets
-        nu = -contacts.normals
-        bases = tangent_bases(nu)
-        uniform = 2.0 * np.pi * np.arange(edges) / edges
-        centres, axes, angles = [], [], []
-        for i, model in enumerate(contacts.models):
-            polygon = model.behaviour.inscribed_polygon(
-                nu[i], bases[i], contacts.mu[i], _with(uniform, extra, i), None if focus is None else focus[i], edges, levels
-            )
-            if polygon is None:
-                break
-            block = G[:, offsets[i] : offsets[i + 1]]  # forces to wrenches
-            centres.append(block @ polygon[0])
-            axes.append(polygon[1] @ block.T)
-            angles.append(polygon[2])
-        else:
-            points, facets = polygon_facets(np.array(centres), np.array(axes), angles, compiled=compiled)
-            if facets is not None:
-                return points, max(0.0, float(np.min(-facets.equations[:, -1]))), facets
-    wrenches = pyramid_wrenches(contacts, edges, focus=focus, levels=levels, extra=extra)
-    return (wrenches, *inradius(wrenches))
-
-
-def _with(uniform: np.ndarray, extra, i: int) -> np.ndarray:
-    return uniform if extra is None or not len(extra[i]) else np.concatenate([uniform, extra[i]])
 
 
 @dataclass(frozen=True)
@@ -317,20 +257,28 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
         low = hull.equations[-hull.equations[:, -1] < target, :-1]
         if len(low) == 0:
             break
-        values = support.values(low)
-        best = int(np.argmin(values))
-        if values[best] < upper * (1.0 - 1e-9):
-            value, direction, force, steps = refine(support, low[best])
-            if value < upper:
-                stationarity = float(np.linalg.norm(support.G @ force - value * direction))
-                worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
-                upper = value
-                target = upper * (1.0 - goal * GREEDY_SHARE)
-                low = np.vstack([low, direction[None, :]])
+        found = _refined_below(support, worst, low, upper)
+        if found is not worst:
+            worst, upper = found, found.value
+            target = upper * (1.0 - goal * GREEDY_SHARE)
+            low = np.vstack([low, found.direction[None, :]])
         tests = np.vstack([tests, low])
         covered = np.concatenate([covered, np.max(low @ points.T, axis=1)])
         points, covered = _cover(support, tests, target, points, MAX_POINTS - len(points), covered)
     return Bracket(min(lower, upper), upper, worst, len(points), rounds)
+
+
+def _refined_below(support: SupportFunction, worst: WorstDirection, normals: np.ndarray, upper: float) -> WorstDirection:
+    """The local search from the facet normal with the lowest h, when that is below ``upper``: its
+    minimum where it beats ``upper``, else ``worst`` itself."""
+    values = support.values(normals)
+    best = int(np.argmin(values))
+    if values[best] < upper * (1.0 - 1e-9):
+        value, direction, force, steps = refine(support, normals[best])
+        if value < upper:
+            stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+            return WorstDirection(value, direction, force, worst.steps + steps, stationarity)
+    return worst
 
 
 def _former_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> Bracket:
@@ -353,15 +301,10 @@ def _former_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> 
             break
         distances = -hull.equations[:, -1]
         normals = hull.equations[np.argsort(distances)[:facets_per_round], :-1]
-        values = support.values(normals)
-        best = int(np.argmin(values))
-        if values[best] < upper * (1.0 - 1e-9):
-            value, direction, force, steps = refine(support, normals[best])
-            if value < upper:
-                stationarity = float(np.linalg.norm(support.G @ force - value * direction))
-                worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
-                upper = value
-                normals = np.vstack([normals, direction[None, :]])
+        found = _refined_below(support, worst, normals, upper)
+        if found is not worst:
+            worst, upper = found, found.value
+            normals = np.vstack([normals, found.direction[None, :]])
         points = np.vstack([points, support.support_points(normals)])
     return Bracket(min(lower, upper), upper, worst, len(points), rounds)
 
@@ -444,7 +387,7 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
     """L1 with FPC and PCWF contacts: the lower end is the inradius of the hull of the wrenches of
     polygons inscribed in the contacts' unit-normal-force slices (every such wrench lies in K, so
     the hull lies in K), each polygon refined around the worst force's angle at that contact
-    (:func:`pyramid_wrenches` ``focus``), where the inscribed polygon's chord loss decides the
+    (:func:`~graspplan.quality.epsilon.inscribed.pyramid_wrenches` ``focus``), where the inscribed polygon's chord loss decides the
     bound. The hull's cost grows with the product of the contacts' polygon sizes, so the first
     stage has few edges (:data:`FOCUS_STAGES`); while the width is above ``WIDTH``, each of
     ``REFINEMENTS`` further stages adds edges where the facets nearest the origin touch the
@@ -559,38 +502,3 @@ def _search_from_facets(support: SupportFunction, worst: WorstDirection, hull, c
     return worst
 
 
-def pyramid_wrenches(contacts: ContactSet, edges: int = 8, focus: np.ndarray | None = None, levels: int = 12, extra=None) -> np.ndarray:
-    """Wrenches of the edges of m-edge pyramids inscribed in each unit-normal-force slice.
-
-    PCWF: ``nu + mu (cos t_j e1 + sin t_j e2)``; SFCE: those edges (no torsion) plus the two pure
-    torsions ``nu +- mu_t`` about the normal; FPC: the normal force. Returns (m', 6).
-
-    ``focus`` (k, 3), optional: a tangential direction per contact (the worst direction's
-    maximising force); PCWF edges are then added at angles ``theta* +- (pi / m) 2^-j``,
-    j = 1..levels, around it (an adaptive inscribed polygon). ``extra``: more edge angles per
-    contact (see :func:`inscribed_polytope`).
-    """
-    G = grasp_map(contacts)
-    offsets = contacts.offsets
-    nu = -contacts.normals
-    uniform = 2.0 * np.pi * np.arange(edges) / edges
-    wrenches = []
-    bases = tangent_bases(nu)
-    for i, model in enumerate(contacts.models):
-        block = G[:, offsets[i] : offsets[i + 1]]
-        edge_forces = model.behaviour.pyramid_forces(
-            nu[i], bases[i], contacts.mu[i], contacts.torsion_mu[i], _with(uniform, extra, i), None if focus is None else focus[i], edges,
-            levels,
-        )
-        wrenches.extend(block @ x for x in edge_forces)
-    return np.array(wrenches)
-
-
-def pyramid_epsilon(contacts: ContactSet, edges: int = 8) -> float:
-    """Ferrari-Canny L1 epsilon of m-edge inscribed pyramids (the field's usual computation).
-
-    The inscribed pyramids lie inside the exact cones, so this is a lower bound on the exact
-    ``epsilon_l1`` that converges to it as ``edges`` grows. 0 when the origin is not inside the
-    hull (or Qhull cannot build it).
-    """
-    return inradius(pyramid_wrenches(contacts, edges))[0]
