@@ -142,7 +142,7 @@ def refine_reference(support: SupportFunction, d0: np.ndarray, max_steps: int = 
     """
     d = d0 / np.linalg.norm(d0)
     h = float(support.values(d[None, :])[0])
-    force = support.support(d)[1]
+    force = None  # every step sets it; without a step it is the closed-form support's (below)
     steps = 0
     images, residuals = [], []
     while steps < max_steps and h > 0:
@@ -176,7 +176,9 @@ def refine_reference(support: SupportFunction, d0: np.ndarray, max_steps: int = 
             break
     if h <= 0 or _not_closed(support, d):
         return 0.0, d, np.zeros(support.G.shape[1]), steps
-    if force is None:
+    if steps == 0:  # no step was taken (max_steps < 1): the maximising force of h at d
+        return h, d, support.support(d)[1], steps
+    if force is None:  # the last d was a mixed one: its force comes from one more step
         image, force = tangent_plane_step(support, d)
         steps += 1
         image_value = float(support.values(image[None, :])[0])
