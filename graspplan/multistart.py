@@ -210,6 +210,9 @@ def run_starts(
         return results
     workers = min(workers, len(indexed))
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else None
+    load = getattr(problem, "load_kernels", None)
+    if method == "fork" and load is not None:
+        load(indexed[0][1])  # the workers inherit the compiled kernels (Problem.load_kernels)
     context = multiprocessing.get_context(method)
     results = {}
     initargs = (runner, problem, settings, record)

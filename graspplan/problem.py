@@ -15,7 +15,7 @@ import numpy as np
 
 from . import quality as quality_registry
 from .contacts import ContactModel, ContactSet
-from .errors import SpecError
+from .errors import SolverError, SpecError, SurfaceError
 from .quality.base import Evaluation, QualityFunction
 from .spec import Job
 from .spec.suggest import unknown_name
@@ -95,6 +95,23 @@ class Problem:
 
     def contacts(self, sample: SurfaceSample) -> ContactSet:
         return self.template.contacts(sample.points, sample.normals, self.surface.center_of_mass)
+
+    def load_kernels(self, sample: SurfaceSample) -> None:
+        """Load the compiled kernels into this process, where the job runs them
+        (:attr:`compiled`), by one evaluation at ``sample`` whose result is dropped.
+
+        :func:`graspplan.multistart.run_starts` calls it before it forks its worker processes: a
+        forked process inherits the loaded kernels, so numba's first use (0.5-1 s of CPU, see
+        docs/speed.md) is paid once in the parent instead of once in every worker of every pool.
+        The evaluation has no memory and the quality function keeps no state (docs/architecture.md,
+        "State and tolerances"), so nothing of it reaches a result; where it fails (a start the
+        function cannot evaluate), the worker that runs the start reports why."""
+        if not self.compiled:
+            return
+        try:
+            self.quality.evaluate(self.contacts(sample), gradient=True)
+        except (SolverError, SurfaceError):
+            return
 
     def evaluate(self, sample: SurfaceSample, gradient: bool = True) -> Evaluation:
         if self.memory is None:

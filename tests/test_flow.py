@@ -142,6 +142,48 @@ def test_a_warm_started_quality_gives_the_same_grasps_on_one_or_two_workers():
     assert to_json(one.document) == to_json(two.document)
 
 
+def test_the_starts_pool_is_forked_from_a_parent_with_the_kernels_loaded(monkeypatch):
+    """run_starts loads the compiled kernels in the parent once, at the first start
+    (Problem.load_kernels), before it forks the starts' pool; the finishing pool's subject is not
+    a Problem and loads nothing. The grasps stay those of one process (the test above)."""
+    from graspplan.problem import Problem
+
+    calls = []
+    original = Problem.load_kernels
+
+    def spy(self, sample):
+        calls.append((self.compiled, sample.points.copy()))
+        original(self, sample)
+
+    monkeypatch.setattr(Problem, "load_kernels", spy)
+    spec = _g2_job()
+    run_job(spec, "g2.yaml", workers=2)
+    first = start_samples(build_problem(spec, "g2.yaml"), spec.search.starts, spec.search.seed)[0]
+    assert len(calls) == 1 and calls[0][0] is True and np.array_equal(calls[0][1], first.points)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_loading_the_kernels_is_one_evaluation_without_memory_only_where_they_run(compiled, monkeypatch):
+    spec, problem = _problem(sphere_job(3, "pcwf", "max_normal_force", starts=2, seed=2))
+    problem.quality.compiled = compiled
+    seen = []
+    original = type(problem.quality).evaluate
+
+    def spy(quality, contacts, *args, **kwargs):
+        seen.append((contacts.points.copy(), kwargs.get("memory")))
+        return original(quality, contacts, *args, **kwargs)
+
+    monkeypatch.setattr(type(problem.quality), "evaluate", spy)
+    sample = start_samples(problem, 2, 2)[1]
+    problem.load_kernels(sample)
+    if compiled:
+        assert len(seen) == 1 and seen[0][1] is None
+        assert np.array_equal(seen[0][0], problem.contacts(sample).points)
+    else:
+        assert seen == []  # the reference path compiles nothing: nothing to load
+    assert problem.memory is None and not any(isinstance(v, WarmStart) for v in vars(problem.quality).values())
+
+
 def test_each_start_keeps_its_own_warm_starts_and_leaves_the_problem_alone():
     spec, problem = _problem(sphere_job(3, "pcwf", "max_normal_force", starts=2, seed=2, max_iterations=15))
     samples = start_samples(problem, 2, 2)
