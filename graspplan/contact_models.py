@@ -160,6 +160,11 @@ class ContactBehaviour(abc.ABC):
         """``(c_f x y_f) x nu`` (3,): how ``c . y`` changes as the cone turns with its normal
         (zero for a cone that is a half-line of the normal's multiples)."""
 
+    @abc.abstractmethod
+    def cone_rotations(self, c: np.ndarray, y: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """:meth:`cone_rotation` of a group at once: blocks c, y (kg, size), normals (kg, 3) ->
+        (kg, 3), row i the same numbers as ``cone_rotation(c[i], y[i], nu[i])``."""
+
     # -- the analytic centre's barrier ----------------------------------------------------------
     @abc.abstractmethod
     def barrier_matrices(self, nu: np.ndarray, mu: float, torsion_mu: float):
@@ -267,6 +272,9 @@ class Frictionless(ContactBehaviour):
     def cone_rotation(self, c, y, nu):
         return np.zeros(3)
 
+    def cone_rotations(self, c, y, nu):
+        return np.zeros((len(c), 3))
+
     def barrier_matrices(self, nu, mu, torsion_mu):
         return None, None
 
@@ -352,6 +360,9 @@ class _Lorentz(ContactBehaviour):
 
     def cone_rotation(self, c, y, nu):
         return cross(cross(c[:3], y[:3]), nu)
+
+    def cone_rotations(self, c, y, nu):
+        return cross(cross(c[:, :3], y[:, :3]), nu)
 
     def barrier(self, block, Q, nu, derivatives=True):
         a = Q @ block

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...contact_models import groups
 from ...contacts import ContactSet, grasp_map, grasp_map_adjoint
 from ..base import Evaluation, QualityFunction, Sense, register
 from .bracket import bracket, polytope_search
@@ -79,10 +80,8 @@ def epsilon_gradient(contacts: ContactSet, support: SupportFunction, direction, 
     grad_p, grad_n = grasp_map_adjoint(contacts, np.outer(direction, force))
     c = direction @ support.G
     nu = -contacts.normals
-    offsets = contacts.offsets
-    for i, model in enumerate(contacts.models):
-        j, end = offsets[i], offsets[i + 1]
-        grad_n[i] += model.behaviour.cone_rotation(c[j:end], force[j:end], nu[i])  # (c x x) x nu; n = -nu
+    for behaviour, members, columns in groups(contacts.models):
+        grad_n[members] += behaviour.cone_rotations(c[columns], force[columns], nu[members])  # (c x x) x nu; n = -nu
     return grad_p, grad_n
 
 

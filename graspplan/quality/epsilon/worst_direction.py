@@ -80,6 +80,8 @@ def _fixed_coefficients(dimension: int, count: int) -> np.ndarray:
     return coefficients / np.linalg.norm(coefficients, axis=1)[:, None]
 
 
+#: cosine of the least angle (0.3 rad) between two raced seeds
+_DISTINCT = float(np.cos(0.3))
 APEX_SEEDS = 48  # directions per contact in the subspace where its cone's apex is supporting
 APEX_RACERS = 1  # apex seeds raced beside the ``refinements`` best of the others
 
@@ -107,19 +109,35 @@ def apex_directions(support: SupportFunction) -> np.ndarray:
     return np.vstack([directions, -directions])
 
 
+def _unit_rows(directions: np.ndarray) -> np.ndarray:
+    """Each row divided by its length (row by row: the same numbers alone or stacked with others,
+    tests/test_worst_direction_data.py)."""
+    return directions / np.linalg.norm(directions, axis=1)[:, None]
+
+
+@functools.lru_cache(maxsize=1)
+def _fixed_seeds() -> np.ndarray:
+    """The seeds every search screens: +-axes and the fixed random directions, as unit rows
+    (read-only)."""
+    seeds = _unit_rows(np.vstack([np.eye(6), -np.eye(6), _fixed_directions()]))
+    seeds.setflags(write=False)
+    return seeds
+
+
 def seed_directions(support: SupportFunction, starts=None) -> np.ndarray:
     """Candidate unit directions: warm starts, +-left singular vectors of G, +-axes, fixed ones,
     and (L1, LINF) the apex directions of :func:`apex_directions`."""
     U = np.linalg.svd(support.G, full_matrices=True)[0]
-    blocks = [U.T[::-1], -U.T[::-1], np.eye(6), -np.eye(6), _fixed_directions()]
+    head = [U.T[::-1], -U.T[::-1]]
+    if starts is not None:
+        head.insert(0, np.atleast_2d(np.asarray(starts, dtype=float)))
     apex = support.cache.get("apex")
     if apex is None:
         apex = support.cache["apex"] = apex_directions(support)
-    blocks.append(apex)
-    if starts is not None:
-        blocks.insert(0, np.atleast_2d(np.asarray(starts, dtype=float)))
-    seeds = np.vstack(blocks)
-    return seeds / np.linalg.norm(seeds, axis=1)[:, None]
+    unit_apex = support.cache.get("unit apex")
+    if unit_apex is None:
+        unit_apex = support.cache["unit apex"] = _unit_rows(apex)
+    return np.concatenate([_unit_rows(np.concatenate(head)), _fixed_seeds(), unit_apex])
 
 
 def _not_closed(support: SupportFunction, d: np.ndarray) -> bool:
@@ -366,13 +384,16 @@ def worst_direction(
     warm = 0 if starts is None else len(np.atleast_2d(starts))
     chosen = [index for index in range(warm) if values[index] > 0]  # warm starts are always raced
     apex_count = APEX_RACERS if apex_racers is None else apex_racers
+    rows = [seeds[j] for j in chosen]  # the chosen seeds' rows, for the distance test
     for pool, count in ((order[(order >= warm) & (order < apex_start)], refinements), (order[order >= apex_start], apex_count)):
         picked = 0
         for index in pool:
             if picked >= count:
                 break
-            if all(seeds[index] @ seeds[j] < np.cos(0.3) for j in chosen):
+            row = seeds[index]
+            if all(row @ other < _DISTINCT for other in rows):
                 chosen.append(index)
+                rows.append(row)
                 picked += 1
     if _compiled(support):
         best, total = _race(support, [seeds[index] for index in chosen], trial_steps, finalists)

@@ -1,0 +1,106 @@
+"""The overhead cuts of the epsilon evaluation give the same numbers, bit for bit, as the code
+they replaced (docs/speed.md, branch speed3). Each former computation is kept here, verbatim, as
+the reference; every comparison is exact (``np.array_equal`` and the signs of zeros)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from graspplan.contacts import ContactSet, grasp_map_adjoint
+from graspplan.quality.epsilon import worst_direction as wd
+from graspplan.quality.epsilon.functions import epsilon_gradient
+from graspplan.quality.epsilon.support_function import Budget, SupportFunction
+
+MODEL_SETS = [("fpc",) * 7, ("pcwf",) * 3, ("pcwf",) * 5, ("sfce",) * 3, ("pcwf", "fpc", "sfce"),
+              ("fpc", "pcwf", "pcwf", "sfce", "fpc"), ("pcwf",) * 18, ("sfce", "pcwf") * 9]  # fmt: skip
+
+
+def _random_contacts(rng, models) -> ContactSet:
+    k = len(models)
+    points = rng.normal(size=(k, 3)) * rng.uniform(0.2, 2.0)
+    normals = rng.normal(size=(k, 3))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    return ContactSet(points, normals, models, rng.uniform(0.2, 1.5, k), rng.uniform(0.05, 0.6, k), rng.uniform(0.5, 2.0))
+
+
+def _identical(a, b) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and np.array_equal(a, b) and np.array_equal(np.signbit(a), np.signbit(b))
+
+
+# -- the former computations (main before branch speed3) ----------------------------------------
+def _former_seed_directions(support, starts=None):
+    U = np.linalg.svd(support.G, full_matrices=True)[0]
+    blocks = [U.T[::-1], -U.T[::-1], np.eye(6), -np.eye(6), wd._fixed_directions()]
+    blocks.append(wd.apex_directions(support))
+    if starts is not None:
+        blocks.insert(0, np.atleast_2d(np.asarray(starts, dtype=float)))
+    seeds = np.vstack(blocks)
+    return seeds / np.linalg.norm(seeds, axis=1)[:, None]
+
+
+def _former_gradient(contacts, support, direction, force):
+    grad_p, grad_n = grasp_map_adjoint(contacts, np.outer(direction, force))
+    c = direction @ support.G
+    nu = -contacts.normals
+    offsets = contacts.offsets
+    for i, model in enumerate(contacts.models):
+        j, end = offsets[i], offsets[i + 1]
+        grad_n[i] += model.behaviour.cone_rotation(c[j:end], force[j:end], nu[i])
+    return grad_p, grad_n
+
+
+# -- the tests ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("models", MODEL_SETS, ids=lambda m: "-".join(sorted(set(m))) + f"-{len(m)}")
+def test_seed_directions_are_the_former_ones(models):
+    rng = np.random.default_rng(len(models))
+    for _ in range(4):
+        contacts = _random_contacts(rng, models)
+        for budget in Budget:
+            support = SupportFunction(contacts, budget)
+            for starts in (None, rng.normal(size=6), rng.normal(size=(3, 6))):
+                assert _identical(wd.seed_directions(support, starts), _former_seed_directions(support, starts))
+
+
+def test_unit_rows_do_not_depend_on_the_rows_beside_them():
+    rng = np.random.default_rng(3)
+    rows = rng.normal(size=(300, 6)) * rng.uniform(1e-3, 1e3, size=(300, 1))
+    whole = wd._unit_rows(rows)
+    assert _identical(np.vstack([wd._unit_rows(rows[i : i + 1]) for i in range(300)]), whole)
+    assert _identical(np.vstack([wd._unit_rows(rows[:7]), wd._unit_rows(rows[7:])]), whole)
+    fixed = wd._fixed_seeds()
+    assert not fixed.flags.writeable and _identical(fixed, wd._unit_rows(np.vstack([np.eye(6), -np.eye(6), wd._fixed_directions()])))
+
+
+def test_the_raced_seeds_distance_is_the_former_constant():
+    assert wd._DISTINCT == np.cos(0.3)
+
+
+@pytest.mark.parametrize("models", MODEL_SETS, ids=lambda m: "-".join(sorted(set(m))) + f"-{len(m)}")
+def test_epsilon_gradient_is_the_former_per_contact_loop(models):
+    rng = np.random.default_rng(10 + len(models))
+    for trial in range(6):
+        contacts = _random_contacts(rng, models)
+        support = SupportFunction(contacts, Budget.L1)
+        direction = rng.normal(size=6)
+        direction /= np.linalg.norm(direction)
+        force = rng.normal(size=contacts.offsets[-1])
+        if trial == 0:
+            force[::2] = 0.0  # exact zeros (and signed zeros) in the products
+            direction[:3] = -0.0
+        new, former = epsilon_gradient(contacts, support, direction, force), _former_gradient(contacts, support, direction, force)
+        assert _identical(new[0], former[0]) and _identical(new[1], former[1])
+
+
+@pytest.mark.parametrize("budget", list(Budget))
+def test_refine_reference_without_steps_returns_the_closed_form_force(budget):
+    rng = np.random.default_rng(5)
+    contacts = _random_contacts(rng, ("pcwf", "sfce", "fpc", "pcwf"))
+    support = SupportFunction(contacts, budget, compiled=False)
+    d0 = rng.normal(size=6)
+    value, direction, force, steps = wd.refine_reference(support, d0, max_steps=0)
+    d = d0 / np.linalg.norm(d0)
+    assert steps == 0 and _identical(direction, d) and value == float(support.values(d[None, :])[0])
+    assert value > 0 and not wd._not_closed(support, d)  # the branch that returns a force
+    assert _identical(force, support.support(d)[1])
