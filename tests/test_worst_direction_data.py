@@ -104,3 +104,13 @@ def test_refine_reference_without_steps_returns_the_closed_form_force(budget):
     assert steps == 0 and _identical(direction, d) and value == float(support.values(d[None, :])[0])
     assert value > 0 and not wd._not_closed(support, d)  # the branch that returns a force
     assert _identical(force, support.support(d)[1])
+
+
+def test_length_is_numpys_norm():
+    rng = np.random.default_rng(8)
+    vectors = [rng.normal(size=size) * scale for size in (1, 3, 6, 7, 9, 40) for scale in (1e-300, 1e-8, 1.0, 1e8, 1e120)]
+    vectors += [np.zeros(6), -np.zeros(6), np.array([np.inf, 1.0]), np.array([np.nan, 1.0]), np.array([1e200, 1e200])]
+    for v in vectors:
+        with np.errstate(over="ignore"):  # the last one overflows to inf on both routes
+            assert _identical(wd._length(v), np.linalg.norm(v)) or (np.isnan(wd._length(v)) and np.isnan(np.linalg.norm(v)))
+    assert wd._length([3, 4]) == 5.0 and wd._length(np.arange(4).reshape(2, 2)) == np.linalg.norm(np.arange(4).reshape(2, 2))

@@ -30,6 +30,7 @@ Two implementations of the same iteration (``COMPILED`` chooses; the tests compa
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -140,6 +141,15 @@ def seed_directions(support: SupportFunction, starts=None) -> np.ndarray:
     return np.concatenate([_unit_rows(np.concatenate(head)), _fixed_seeds(), unit_apex])
 
 
+def _length(v) -> float:
+    """``|v|`` of a vector: what ``numpy.linalg.norm(v)`` computes for a 1-D float array (the
+    square root of ``v.dot(v)``), without its argument handling (a few microseconds a call,
+    thousands of calls a job); anything else goes to ``numpy.linalg.norm``."""
+    if type(v) is np.ndarray and v.ndim == 1 and v.dtype == np.float64:
+        return math.sqrt(v.dot(v))
+    return float(np.linalg.norm(v))
+
+
 def _not_closed(support: SupportFunction, d: np.ndarray) -> bool:
     """True when every contact's slice support at d is <= 0: h(d) = 0 for every budget."""
     return bool(np.all(support.raw(d[None, :])[0] <= 0.0))
@@ -158,7 +168,7 @@ def refine_reference(support: SupportFunction, d0: np.ndarray, max_steps: int = 
     -------
     value, direction, force, steps
     """
-    d = d0 / np.linalg.norm(d0)
+    d = d0 / _length(d0)
     h = float(support.values(d[None, :])[0])
     force = None  # every step sets it; without a step it is the closed-form support's (below)
     steps = 0
@@ -179,11 +189,12 @@ def refine_reference(support: SupportFunction, d0: np.ndarray, max_steps: int = 
         if len(images) > 1:
             R = np.array(residuals)
             # min |sum a_i r_i| with sum a_i = 1
-            gram = R @ R.T + 1e-14 * np.eye(len(R)) * float(np.trace(R @ R.T))
+            products = R @ R.T
+            gram = products + 1e-14 * np.eye(len(R)) * float(np.trace(products))
             weights = np.linalg.solve(gram, np.ones(len(R)))
             weights /= weights.sum()
             mixed = weights @ np.array(images)
-            norm = np.linalg.norm(mixed)
+            norm = _length(mixed)
             if norm > 0:
                 mixed /= norm
                 mixed_value = float(support.values(mixed[None, :])[0])
@@ -413,7 +424,7 @@ def worst_direction(
                 if trial[0] < best[0]:
                     best = trial
     value, direction, force, _ = best
-    stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+    stationarity = float(_length(support.G @ force - value * direction))
     return WorstDirection(value, direction, force, total, stationarity)
 
 
@@ -563,4 +574,4 @@ def tangent_plane_step(support: SupportFunction, d: np.ndarray):
             if m:
                 x_i = x_i - support.B[i].T @ z[row + 1 : row + 1 + m]
             force[offsets[i] : offsets[i + 1]] = x_i
-    return y / np.linalg.norm(y), force
+    return y / _length(y), force
