@@ -151,6 +151,15 @@ class ContactBehaviour(abc.ABC):
         support of the slice is ``max(0, nu~ . c + |B c|)``."""
 
     @abc.abstractmethod
+    def normal_parts(self, nu: np.ndarray) -> np.ndarray:
+        """:meth:`normal_part` of a group at once: (kg, 3) -> (kg, size), the same numbers row by row."""
+
+    @abc.abstractmethod
+    def dual_norm_maps(self, tangents: np.ndarray, mu: np.ndarray, torsion_mu: np.ndarray) -> np.ndarray:
+        """:meth:`dual_norm_map` of a group at once: tangents (kg, 3, 2) -> (kg, rows, size), the same
+        numbers matrix by matrix."""
+
+    @abc.abstractmethod
     def cone_map(self, nu: np.ndarray, frame: np.ndarray, mu: float, torsion_mu: float) -> np.ndarray:
         """``M`` (size, size) with ``FC = { y : M y in K }``, K the standard cone ``cone_kind``
         (``frame`` (2, 3) two orthonormal tangents)."""
@@ -265,6 +274,12 @@ class Frictionless(ContactBehaviour):
 
     def dual_norm_map(self, tangent, mu, torsion_mu):
         return np.zeros((0, 1))
+
+    def normal_parts(self, nu):
+        return np.ones((len(nu), 1))
+
+    def dual_norm_maps(self, tangents, mu, torsion_mu):
+        return np.zeros((len(tangents), 0, 1))
 
     def cone_map(self, nu, frame, mu, torsion_mu):
         return np.ones((1, 1))
@@ -458,6 +473,12 @@ class PointWithFriction(_Lorentz):
     def dual_norm_map(self, tangent, mu, torsion_mu):
         return mu * tangent.T
 
+    def normal_parts(self, nu):
+        return np.array(nu, dtype=float)
+
+    def dual_norm_maps(self, tangents, mu, torsion_mu):
+        return mu[:, None, None] * tangents.transpose(0, 2, 1)
+
     def cone_map(self, nu, frame, mu, torsion_mu):
         M = np.zeros((3, 3))
         M[0] = nu
@@ -541,6 +562,17 @@ class SoftFinger(_Lorentz):
         B = np.zeros((3, 4))
         B[:2, :3] = mu * tangent.T
         B[2, 3] = torsion_mu
+        return B
+
+    def normal_parts(self, nu):
+        out = np.zeros((len(nu), 4))
+        out[:, :3] = nu
+        return out
+
+    def dual_norm_maps(self, tangents, mu, torsion_mu):
+        B = np.zeros((len(tangents), 3, 4))
+        B[:, :2, :3] = mu[:, None, None] * tangents.transpose(0, 2, 1)
+        B[:, 2, 3] = torsion_mu
         return B
 
     def cone_map(self, nu, frame, mu, torsion_mu):

@@ -11,6 +11,7 @@ from graspplan.contacts import ContactSet, grasp_map_adjoint
 from graspplan.quality.epsilon import worst_direction as wd
 from graspplan.quality.epsilon.functions import epsilon_gradient
 from graspplan.quality.epsilon.support_function import Budget, SupportFunction
+from graspplan.vectors import tangent_bases
 
 MODEL_SETS = [("fpc",) * 7, ("pcwf",) * 3, ("pcwf",) * 5, ("sfce",) * 3, ("pcwf", "fpc", "sfce"),
               ("fpc", "pcwf", "pcwf", "sfce", "fpc"), ("pcwf",) * 18, ("sfce", "pcwf") * 9]  # fmt: skip
@@ -49,6 +50,24 @@ def _former_gradient(contacts, support, direction, force):
         j, end = offsets[i], offsets[i + 1]
         grad_n[i] += model.behaviour.cone_rotation(c[j:end], force[j:end], nu[i])
     return grad_p, grad_n
+
+
+def _former_support_arrays(contacts):
+    """SupportFunction.__init__'s per-contact loop: (normal_parts, B, a, M)."""
+    G = np.array(contacts.grasp)
+    k, offsets, nu = contacts.count, contacts.offsets, -contacts.normals
+    normal_parts, Bs, a, M = [], [], np.zeros((k, 6)), np.zeros((k, 3, 6))
+    tangents = tangent_bases(nu)
+    for i, model in enumerate(contacts.models):
+        block = G[:, offsets[i] : offsets[i + 1]]
+        normal_part = model.behaviour.normal_part(nu[i])
+        B = model.behaviour.dual_norm_map(tangents[i], contacts.mu[i], contacts.torsion_mu[i])
+        normal_parts.append(normal_part)
+        Bs.append(B)
+        a[i] = block @ normal_part
+        rows = B @ block.T
+        M[i, : len(rows)] = rows
+    return normal_parts, Bs, a, M
 
 
 # -- the tests ----------------------------------------------------------------------------------
@@ -114,3 +133,23 @@ def test_length_is_numpys_norm():
         with np.errstate(over="ignore"):  # the last one overflows to inf on both routes
             assert _identical(wd._length(v), np.linalg.norm(v)) or (np.isnan(wd._length(v)) and np.isnan(np.linalg.norm(v)))
     assert wd._length([3, 4]) == 5.0 and wd._length(np.arange(4).reshape(2, 2)) == np.linalg.norm(np.arange(4).reshape(2, 2))
+
+
+@pytest.mark.parametrize("model", ["fpc", "pcwf", "sfce", None])
+def test_support_function_arrays_are_the_former_per_contact_ones(model):
+    """One model: the batched products (one BLAS call per contact on the same views of G); mixed
+    models (None): the per-contact loop itself."""
+    rng = np.random.default_rng({"fpc": 1, "pcwf": 2, "sfce": 3, None: 4}[model])
+    for k in list(range(1, 13)) + [16, 17, 30]:
+        for _ in range(6):
+            models = (model,) * k if model is not None else tuple(rng.choice(["fpc", "pcwf", "sfce"], size=k))
+            contacts = _random_contacts(rng, models)
+            if rng.random() < 0.3:  # normals along the axes and zero coordinates: exact zeros in G
+                contacts = ContactSet(np.round(contacts.points), np.eye(3)[rng.integers(0, 3, k)] * rng.choice([-1.0, 1.0], (k, 1)),
+                                      contacts.models, contacts.mu, contacts.torsion_mu, 1.0)
+            support = SupportFunction(contacts, Budget.L1)
+            normal_parts, Bs, a, M = _former_support_arrays(contacts)
+            assert _identical(support.a, a) and _identical(support.M, M) and support.a.flags.c_contiguous
+            assert len(support.normal_parts) == len(support.B) == k
+            for i in range(k):
+                assert _identical(support.normal_parts[i], normal_parts[i]) and _identical(support.B[i], Bs[i])

@@ -62,26 +62,38 @@ class SupportFunction:
         k = contacts.count
         offsets = contacts.offsets
         nu = -contacts.normals
-        self.normal_parts = []  # nu~_i, stacked like x_i
-        self.B = []
+        tangents = tangent_bases(nu)  # (k, 3, 2): orthonormal tangent bases, one batched call
         self.a = np.zeros((k, 6))
         self.M = np.zeros((k, 3, 6))
-        tangents = tangent_bases(nu)  # (k, 3, 2): orthonormal tangent bases, one batched call
-        for i, model in enumerate(contacts.models):
-            block = self.G[:, offsets[i] : offsets[i + 1]]
-            behaviour = model.behaviour
-            normal_part = behaviour.normal_part(nu[i])
-            B = behaviour.dual_norm_map(tangents[i], contacts.mu[i], contacts.torsion_mu[i])
-            self.normal_parts.append(normal_part)
-            self.B.append(B)
-            self.a[i] = block @ normal_part
-            rows = B @ block.T
-            self.M[i, : len(rows)] = rows
+        models = contacts.models
+        behaviour = models[0].behaviour
+        if all(model is models[0] for model in models):
+            # one model: contact i's block of G is blocks[i], the same view as the slice below, so each
+            # batched product is the same BLAS call on the same operands (tests/test_worst_direction_data.py)
+            blocks = self.G.reshape(6, k, behaviour.size).transpose(1, 0, 2)
+            normal_parts = behaviour.normal_parts(nu)
+            B = behaviour.dual_norm_maps(tangents, contacts.mu, contacts.torsion_mu)
+            self.normal_parts = list(normal_parts)  # nu~_i, stacked like x_i
+            self.B = list(B)
+            self.a[:] = np.matmul(blocks, normal_parts[:, :, None])[:, :, 0]
+            self.M[:, : B.shape[1]] = np.matmul(B, blocks.transpose(0, 2, 1))
+        else:
+            self.normal_parts, self.B = [], []
+            for i, model in enumerate(models):
+                block = self.G[:, offsets[i] : offsets[i + 1]]
+                behaviour = model.behaviour
+                normal_part = behaviour.normal_part(nu[i])
+                B = behaviour.dual_norm_map(tangents[i], contacts.mu[i], contacts.torsion_mu[i])
+                self.normal_parts.append(normal_part)
+                self.B.append(B)
+                self.a[i] = block @ normal_part
+                rows = B @ block.T
+                self.M[i, : len(rows)] = rows
         self.cache = {}  # solver templates keyed by purpose (see worst_direction.tangent_plane_step)
         # the compiled L2 values apply where every model has a kernel code (SFCE projections: numpy)
-        codes = [model.behaviour.l2_kernel_code for model in contacts.models]
         self._l2_codes = None
-        if self.compiled and self.budget is Budget.L2 and all(code is not None for code in codes):
+        codes = [model.behaviour.l2_kernel_code for model in contacts.models] if self.compiled and self.budget is Budget.L2 else [None]
+        if all(code is not None for code in codes):
             self._l2_codes = np.array(codes, dtype=np.int64)
             self._l2_frame = (np.ascontiguousarray(nu), np.asarray(offsets, dtype=np.int64))  # inward normals, offsets
 
