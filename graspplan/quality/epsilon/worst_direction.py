@@ -226,6 +226,7 @@ class KernelData:
     rows: np.ndarray  # (k,) rows of B_i (0 FPC, 2 PCWF, 3 SFCE)
     offsets: np.ndarray  # (k + 1,)
     budget: int
+    head: tuple = ()  # the arguments of kernels.refine before the start direction, in order
 
 
 def kernel_data(support: SupportFunction) -> KernelData:
@@ -245,7 +246,9 @@ def kernel_data(support: SupportFunction) -> KernelData:
 
         budget = kernels.L1 if support.budget is Budget.L1 else kernels.LINF
         offsets = np.asarray(support.contacts.offsets, dtype=np.int64)
-        data = support.cache["kernel"] = KernelData(plane_data(support), normal_parts, B, rows, offsets, budget)
+        plane = plane_data(support)
+        head = (plane.q, plane.A, plane.b, plane.kinds, plane.sizes, support.a, support.M, plane.blocks, rows, normal_parts, B, offsets, budget)
+        data = support.cache["kernel"] = KernelData(plane, normal_parts, B, rows, offsets, budget, head)
     return data
 
 
@@ -269,12 +272,8 @@ def _refine_compiled(support: SupportFunction, d0: np.ndarray, max_steps: int):
     the force being the last step's approximate dual (see :func:`refine`)."""
     from . import kernels
 
-    data = kernel_data(support)
-    plane = data.plane
-    status, value, direction, force, steps = kernels.refine(
-        plane.q, plane.A, plane.b, plane.kinds, plane.sizes, support.a, support.M, plane.blocks, data.rows,
-        data.normal_parts, data.B, data.offsets, data.budget, np.asarray(d0, dtype=float), max_steps, 1e-10, 3, COMPILED_GAP,
-    )  # fmt: skip
+    head = kernel_data(support).head
+    status, value, direction, force, steps = kernels.refine(*head, np.asarray(d0, dtype=float), max_steps, 1e-10, 3, COMPILED_GAP)
     if status != kernels.SOLVED:
         return None
     return float(value), direction, force, int(steps)
@@ -345,8 +344,8 @@ def _race(support: SupportFunction, seeds, trial_steps: int, finalists: int):
     """Two rounds: every seed gets ``trial_steps`` compiled steps, then the ``finalists`` lowest
     are refined to convergence; the lowest of those wins (unpolished)."""
     trials, total = [], 0
-    for seed in seeds:
-        trial = refine(support, seed, max_steps=trial_steps, polish=False)
+    for seed in seeds:  # refine(support, seed, trial_steps, polish=False) on the compiled path
+        trial = _refine_compiled(support, seed, trial_steps) or refine_reference(support, seed, max_steps=trial_steps)
         total += trial[3]
         if trial[0] <= 0:
             return trial, total
@@ -354,7 +353,7 @@ def _race(support: SupportFunction, seeds, trial_steps: int, finalists: int):
     trials.sort(key=lambda t: t[0])
     best = None
     for trial in trials[:finalists]:
-        final = refine(support, trial[1], polish=False)
+        final = _refine_compiled(support, trial[1], 20) or refine_reference(support, trial[1], max_steps=20)
         total += final[3]
         if best is None or final[0] < best[0]:
             best = final
