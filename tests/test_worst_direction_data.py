@@ -153,3 +153,57 @@ def test_support_function_arrays_are_the_former_per_contact_ones(model):
             assert len(support.normal_parts) == len(support.B) == k
             for i in range(k):
                 assert _identical(support.normal_parts[i], normal_parts[i]) and _identical(support.B[i], Bs[i])
+
+
+def _former_slice_plane_data(support):
+    """plane_data's L1 / LINF branch as it was: one block per cone, stacked."""
+    from graspplan.solvers.conic_form import NONNEG, SOC, ZERO
+
+    k = support.contacts.count
+    rows, kinds, sizes, blocks = [], [], [], []
+    count = [0]
+
+    def add(block, kind):
+        rows.append(block)
+        kinds.append(kind)
+        sizes.append(len(block))
+        count[0] += len(block)
+
+    ts = k if support.budget is Budget.LINF else 1
+    nz = 6 + ts
+    q = np.zeros(nz)
+    q[6:] = 1.0
+    head = np.zeros((1, nz))
+    head[0, :6] = 1.0
+    add(head, ZERO)
+    region = np.zeros((7, nz))
+    region[1:, :6] = -np.eye(6)
+    add(region, SOC)
+    for i in range(k):
+        m = len(support.B[i])
+        block = np.zeros((1 + m, nz))
+        block[0, :6] = support.a[i]
+        block[0, 6 + (i if ts > 1 else 0)] = -1.0
+        block[1:, :6] = -support.M[i, :m]
+        blocks.append(count[0])
+        add(block, SOC if m else NONNEG)
+    block = np.zeros((ts, nz))
+    block[:, 6:] = -np.eye(ts)
+    add(block, NONNEG)
+    b = np.zeros(count[0])
+    b[0] = 1.0
+    b[1] = wd._PLANE_RADIUS
+    return q, np.vstack(rows), b, kinds, sizes, blocks
+
+
+@pytest.mark.parametrize("models", MODEL_SETS, ids=lambda m: "-".join(sorted(set(m))) + f"-{len(m)}")
+def test_the_slice_budgets_plane_data_is_the_former_stack(models):
+    rng = np.random.default_rng(20 + len(models))
+    for _ in range(3):
+        contacts = _random_contacts(rng, models)
+        for budget in (Budget.L1, Budget.LINF):
+            support = SupportFunction(contacts, budget)
+            data, former = wd.plane_data(support), _former_slice_plane_data(support)
+            for new, old in zip((data.q, data.A, data.b, data.kinds, data.sizes, data.blocks), former):
+                assert _identical(new, np.asarray(old, dtype=np.asarray(new).dtype))
+            assert data.A.flags.c_contiguous and data.kinds.dtype == data.sizes.dtype == data.blocks.dtype == np.int64

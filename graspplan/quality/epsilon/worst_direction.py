@@ -466,8 +466,9 @@ def plane_data(support: SupportFunction) -> PlaneData:
     problem bounded where h vanishes on an unbounded part of the plane (no force closure); the
     step still never increases h, as ``|y| >= 1`` on the plane.
     """
+    if support.budget is not Budget.L2:
+        return _slice_plane_data(support)
     contacts = support.contacts
-    k = contacts.count
     n = support.G.shape[1]
     rows, kinds, sizes, blocks = [], [], [], []
     count = [0]
@@ -478,51 +479,66 @@ def plane_data(support: SupportFunction) -> PlaneData:
         sizes.append(len(block))
         count[0] += len(block)
 
-    if support.budget is Budget.L2:
-        nz = 6 + n + 1
-        q = np.zeros(nz)
-        q[-1] = 1.0
-    else:
-        ts = k if support.budget is Budget.LINF else 1
-        nz = 6 + ts
-        q = np.zeros(nz)
-        q[6:] = 1.0
+    nz = 6 + n + 1
+    q = np.zeros(nz)
+    q[-1] = 1.0
     head = np.zeros((1, nz))
     head[0, :6] = 1.0  # placeholder for d
     add(head, ZERO)
     region = np.zeros((7, nz))  # |y| <= radius: keeps the problem bounded outside force closure
     region[1:, :6] = -np.eye(6)
     add(region, SOC)
-    if support.budget is Budget.L2:
-        block = np.zeros((1 + n, nz))
-        block[0, -1] = -1.0
-        block[1:, :6] = -support.G.T
-        block[1:, 6 : 6 + n] = np.eye(n)
-        blocks.append(count[0])
-        add(block, SOC)
-        for i, model in enumerate(contacts.models):
-            j = 6 + contacts.offsets[i]
-            # v_i in the dual cone: nu~ . v_i >= |B_i v_i| (FPC: v_i >= 0, B empty)
-            block = np.zeros((1 + len(support.B[i]), nz))
-            block[0, j : j + model.size] = support.normal_parts[i]  # cone value -nu . v_f
-            block[1:, j : j + model.size] = -support.B[i]  # dual norm of v's tangential part
-            add(block, model.behaviour.cone_kind)
-    else:
-        for i in range(k):
-            m = len(support.B[i])
-            block = np.zeros((1 + m, nz))
-            block[0, :6] = support.a[i]
-            block[0, 6 + (i if ts > 1 else 0)] = -1.0
-            block[1:, :6] = -support.M[i, :m]
-            blocks.append(count[0])
-            add(block, SOC if m else NONNEG)
-        block = np.zeros((ts, nz))
-        block[:, 6:] = -np.eye(ts)
-        add(block, NONNEG)
+    block = np.zeros((1 + n, nz))
+    block[0, -1] = -1.0
+    block[1:, :6] = -support.G.T
+    block[1:, 6 : 6 + n] = np.eye(n)
+    blocks.append(count[0])
+    add(block, SOC)
+    for i, model in enumerate(contacts.models):
+        j = 6 + contacts.offsets[i]
+        # v_i in the dual cone: nu~ . v_i >= |B_i v_i| (FPC: v_i >= 0, B empty)
+        block = np.zeros((1 + len(support.B[i]), nz))
+        block[0, j : j + model.size] = support.normal_parts[i]  # cone value -nu . v_f
+        block[1:, j : j + model.size] = -support.B[i]  # dual norm of v's tangential part
+        add(block, model.behaviour.cone_kind)
     b = np.zeros(count[0])
     b[0] = 1.0
     b[1] = _PLANE_RADIUS
     return PlaneData(q, np.vstack(rows), b, np.array(kinds, dtype=np.int64), np.array(sizes, dtype=np.int64), np.array(blocks, dtype=np.int64))
+
+
+def _slice_plane_data(support: SupportFunction) -> PlaneData:
+    """:func:`plane_data` for L1 / LINF, written row by row into one array: the placeholder row 0
+    for d, the trust region (7 rows), per contact ``(a_i . y - t_i, -M_i y)`` (1 + m_i rows; a
+    half-line for FPC, m_i = 0) and ``t >= 0`` (the same entries, signed zeros included, as
+    stacking one block per cone: tests/test_worst_direction_data.py)."""
+    k = support.contacts.count
+    ts = k if support.budget is Budget.LINF else 1
+    nz = 6 + ts
+    q = np.zeros(nz)
+    q[6:] = 1.0
+    m = [len(B) for B in support.B]
+    total = 8 + k + sum(m) + ts
+    A = np.zeros((total, nz))
+    A[0, :6] = 1.0  # placeholder for d
+    A[2:8, :6] = -np.eye(6)  # |y| <= radius: keeps the problem bounded outside force closure
+    kinds, sizes, blocks = [ZERO, SOC], [1, 7], []
+    row = 8
+    for i in range(k):
+        A[row, :6] = support.a[i]
+        A[row, 6 + (i if ts > 1 else 0)] = -1.0
+        A[row + 1 : row + 1 + m[i], :6] = -support.M[i, : m[i]]
+        blocks.append(row)
+        kinds.append(SOC if m[i] else NONNEG)
+        sizes.append(1 + m[i])
+        row += 1 + m[i]
+    A[row:, 6:] = -np.eye(ts)
+    kinds.append(NONNEG)
+    sizes.append(ts)
+    b = np.zeros(total)
+    b[0] = 1.0
+    b[1] = _PLANE_RADIUS
+    return PlaneData(q, A, b, np.array(kinds, dtype=np.int64), np.array(sizes, dtype=np.int64), np.array(blocks, dtype=np.int64))
 
 
 def _plane_problem(support: SupportFunction) -> _PlaneProblem:
