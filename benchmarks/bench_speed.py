@@ -22,7 +22,8 @@ average is printed beside). Columns:
   certification) in a warmed process (imports and compiled kernels loaded before), and its CPU
   time (on a busy machine the better guide to an idle core's wall time: one process, one thread);
 - ``--starts-job``: 64 starts of ``max_normal_force`` on the ellipsoid (Example 2's job with
-  ``starts: 64``, ``keep: 5``), whole job on 2 worker processes.
+  ``starts: 64``, ``keep: 5``), whole job on 2 worker processes, in a warmed parent (and, with
+  ``--cold``, in a parent that has loaded no compiled kernel, as ``graspplan optimize`` runs it).
 
 ``--markdown FILE`` writes the tables (with the machine and its load) to FILE as well.
 """
@@ -124,6 +125,7 @@ def main(argv=None) -> None:
     parser.add_argument("--contacts", default="3,4,6,8,12,16")
     parser.add_argument("--repeat", type=int, default=2)
     parser.add_argument("--starts-job", action="store_true", help="also the 64-start job on 2 processes")
+    parser.add_argument("--cold", action="store_true", help="the 64-start job also from a cold process (as the command line runs it)")
     parser.add_argument("--skip-meshes", action="store_true")
     parser.add_argument("--no-extras", action="store_true", help="only the ellipsoids (no noisy copy, no gear wheel)")
     parser.add_argument("--skip-contacts", action="store_true")
@@ -172,11 +174,12 @@ def main(argv=None) -> None:
         config.write_text(text)
         header = ["job", "tree", "starts s", "job s", "parent CPU s", "workers CPU s", "iterations", "best g2"]
         rows = []
-        found = best(trees, args.repeat, "job", config, 2)
-        for tree, r in found.items():
-            rows.append(["64 starts, 2 processes", tree, f"{r['starts_seconds']:.2f}", f"{r['stats_seconds']:.2f}",
-                         f"{r['cpu']:.2f}", f"{r.get('workers_cpu', float('nan')):.2f}", str(r["iterations"]),
-                         f"{r['value']:.6g}"])  # fmt: skip
+        for start in ("warm", "cold") if args.cold else ("warm",):
+            found = best(trees, args.repeat, "job", config, 2, start)
+            for tree, r in found.items():
+                rows.append([f"64 starts, 2 processes, {start} parent", tree, f"{r['starts_seconds']:.2f}", f"{r['stats_seconds']:.2f}",
+                             f"{r['cpu']:.2f}", f"{r.get('workers_cpu', float('nan')):.2f}", str(r["iterations"]),
+                             f"{r['value']:.6g}"])  # fmt: skip
         print("\n".join("| " + " | ".join(row) + " |" for row in rows), f"(load {load()})", flush=True)
         out += ["", "64 starts of max_normal_force on the ellipsoid (1, 1, 3), PCWF mu 1.5, keep 5:", "", table(header, rows)]
     out += ["", f"Load average at the end {load()}; the benchmark took {time.perf_counter() - began:.0f} s."]

@@ -11,7 +11,8 @@ uses only names both trees have. Modes:
   a small mesh first (imports and compiled kernels loaded outside the timings);
 - ``contacts K``: a one-start ``max_normal_force`` job with K PCWF contacts on the ellipsoid
   (1, 1, 3), mu 1.0, warmed the same way;
-- ``job CONFIG WORKERS``: a whole job (a YAML file) after a warming run of Example 2.
+- ``job CONFIG WORKERS [cold]``: a whole job (a YAML file) after a warming run (``cold``: without it,
+  as the command line runs a job: numba's first use inside the timing).
 
 Every job reports ``stats.seconds`` (the whole job, certification included), the quality
 evaluations and their time, the flows' iterations and the starts' time (the first call of
@@ -178,11 +179,17 @@ def probe_contacts(count: int, base: str) -> dict:
     return _job(ellipsoid_job(int(count)), f"contacts{count}.yaml", Path(base))
 
 
-def probe_job(config: str, workers: str) -> dict:
+def probe_job(config: str, workers: str, start: str = "warm") -> dict:
+    """A whole job; ``start`` ``cold`` runs it as the command line does, in a process that has
+    loaded no compiled kernel yet (the imports of graspplan's modules are done before the timing)."""
     from graspplan.spec import load_job
 
     config = Path(config).resolve()
-    _warm()
+    if start == "warm":
+        _warm()
+    else:
+        import graspplan.optimize  # noqa: F401  (the modules, not the kernels)
+        import graspplan.quality.epsilon.kernels  # noqa: F401
     return _job(load_job(config), config.name, config.parent, int(workers))
 
 

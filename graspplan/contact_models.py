@@ -141,38 +141,28 @@ class ContactBehaviour(abc.ABC):
 
     # -- forms for the solvers and the epsilon support function ----------------------------------
     @abc.abstractmethod
-    def normal_part(self, nu: np.ndarray) -> np.ndarray:
-        """``nu~`` (size,): selects the normal part, ``nu~ . x = s``."""
-
-    @abc.abstractmethod
-    def dual_norm_map(self, tangent: np.ndarray, mu: float, torsion_mu: float) -> np.ndarray:
-        """``B`` (rows, size) with ``|B c|`` the dual norm of c's tangential and torsional part
-        (``tangent`` an orthonormal basis (3, 2) of the tangent plane); (0, 1) for FPC. The
-        support of the slice is ``max(0, nu~ . c + |B c|)``."""
-
-    @abc.abstractmethod
     def normal_parts(self, nu: np.ndarray) -> np.ndarray:
-        """:meth:`normal_part` of a group at once: (kg, 3) -> (kg, size), the same numbers row by row."""
+        """``nu~`` (kg, size) of a group's normals (kg, 3): selects the normal part, ``nu~ . x = s``."""
 
     @abc.abstractmethod
     def dual_norm_maps(self, tangents: np.ndarray, mu: np.ndarray, torsion_mu: np.ndarray) -> np.ndarray:
-        """:meth:`dual_norm_map` of a group at once: tangents (kg, 3, 2) -> (kg, rows, size), the same
-        numbers matrix by matrix."""
+        """``B`` (kg, rows, size) with ``|B c|`` the dual norm of c's tangential and torsional part
+        (``tangents`` orthonormal bases (kg, 3, 2) of the tangent planes); rows 0 for FPC. The
+        support of the slice is ``max(0, nu~ . c + |B c|)``."""
 
     @abc.abstractmethod
     def cone_map(self, nu: np.ndarray, frame: np.ndarray, mu: float, torsion_mu: float) -> np.ndarray:
         """``M`` (size, size) with ``FC = { y : M y in K }``, K the standard cone ``cone_kind``
         (``frame`` (2, 3) two orthonormal tangents)."""
 
-    @abc.abstractmethod
     def cone_rotation(self, c: np.ndarray, y: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """``(c_f x y_f) x nu`` (3,): how ``c . y`` changes as the cone turns with its normal
         (zero for a cone that is a half-line of the normal's multiples)."""
+        return self.cone_rotations(c[None], y[None], nu[None])[0]
 
     @abc.abstractmethod
     def cone_rotations(self, c: np.ndarray, y: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        """:meth:`cone_rotation` of a group at once: blocks c, y (kg, size), normals (kg, 3) ->
-        (kg, 3), row i the same numbers as ``cone_rotation(c[i], y[i], nu[i])``."""
+        """:meth:`cone_rotation` of a group at once: blocks c, y (kg, size), normals (kg, 3) -> (kg, 3)."""
 
     # -- the analytic centre's barrier ----------------------------------------------------------
     @abc.abstractmethod
@@ -269,12 +259,6 @@ class Frictionless(ContactBehaviour):
     def project(self, Y, nu, mu, torsion_mu):
         return np.maximum(Y, 0.0)
 
-    def normal_part(self, nu):
-        return np.ones(1)
-
-    def dual_norm_map(self, tangent, mu, torsion_mu):
-        return np.zeros((0, 1))
-
     def normal_parts(self, nu):
         return np.ones((len(nu), 1))
 
@@ -283,9 +267,6 @@ class Frictionless(ContactBehaviour):
 
     def cone_map(self, nu, frame, mu, torsion_mu):
         return np.ones((1, 1))
-
-    def cone_rotation(self, c, y, nu):
-        return np.zeros(3)
 
     def cone_rotations(self, c, y, nu):
         return np.zeros((len(c), 3))
@@ -372,9 +353,6 @@ class _Lorentz(ContactBehaviour):
         if c_xi is not None:
             grad_nu += c_xi[columns[:, :3]]
         return grad_p, grad_nu
-
-    def cone_rotation(self, c, y, nu):
-        return cross(cross(c[:3], y[:3]), nu)
 
     def cone_rotations(self, c, y, nu):
         return cross(cross(c[:, :3], y[:, :3]), nu)
@@ -467,12 +445,6 @@ class PointWithFriction(_Lorentz):
         boundary = scale[:, None] * (nu + mu * e_t)
         return np.where(inside[:, None], Y[:, :3], np.where(polar[:, None], 0.0, boundary))
 
-    def normal_part(self, nu):
-        return np.array(nu, dtype=float)
-
-    def dual_norm_map(self, tangent, mu, torsion_mu):
-        return mu * tangent.T
-
     def normal_parts(self, nu):
         return np.array(nu, dtype=float)
 
@@ -555,19 +527,8 @@ class SoftFinger(_Lorentz):
         out[:, 3] = taup
         return out
 
-    def normal_part(self, nu):
-        return np.concatenate([nu, [0.0]])
-
-    def dual_norm_map(self, tangent, mu, torsion_mu):
-        B = np.zeros((3, 4))
-        B[:2, :3] = mu * tangent.T
-        B[2, 3] = torsion_mu
-        return B
-
     def normal_parts(self, nu):
-        out = np.zeros((len(nu), 4))
-        out[:, :3] = nu
-        return out
+        return np.hstack([nu, np.zeros((len(nu), 1))])
 
     def dual_norm_maps(self, tangents, mu, torsion_mu):
         B = np.zeros((len(tangents), 3, 4))

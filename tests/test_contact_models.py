@@ -150,8 +150,8 @@ def test_slice_support_and_its_dual_norm_map_agree(model):
         for i, m in enumerate(contacts.models):
             j, end = contacts.offsets[i], contacts.offsets[i + 1]
             b = m.behaviour
-            B = b.dual_norm_map(bases[i], contacts.mu[i], contacts.torsion_mu[i])
-            raw = b.normal_part(contacts.inward[i]) @ c[j:end] + np.linalg.norm(B @ c[j:end])
+            B = b.dual_norm_maps(bases[i : i + 1], contacts.mu[i : i + 1], contacts.torsion_mu[i : i + 1])[0]
+            raw = b.normal_parts(contacts.inward[i : i + 1])[0] @ c[j:end] + np.linalg.norm(B @ c[j:end])
             assert value[i] == pytest.approx(max(raw, 0.0), abs=1e-12)
             if raw > 0:
                 assert c[j:end] @ argmax[j:end] == pytest.approx(raw, abs=1e-12)

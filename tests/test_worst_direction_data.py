@@ -11,7 +11,7 @@ from graspplan.contacts import ContactSet, grasp_map_adjoint
 from graspplan.quality.epsilon import worst_direction as wd
 from graspplan.quality.epsilon.functions import epsilon_gradient
 from graspplan.quality.epsilon.support_function import Budget, SupportFunction
-from graspplan.vectors import tangent_bases
+from graspplan.vectors import cross, tangent_bases
 
 MODEL_SETS = [("fpc",) * 7, ("pcwf",) * 3, ("pcwf",) * 5, ("sfce",) * 3, ("pcwf", "fpc", "sfce"),
               ("fpc", "pcwf", "pcwf", "sfce", "fpc"), ("pcwf",) * 18, ("sfce", "pcwf") * 9]  # fmt: skip
@@ -48,7 +48,8 @@ def _former_gradient(contacts, support, direction, force):
     offsets = contacts.offsets
     for i, model in enumerate(contacts.models):
         j, end = offsets[i], offsets[i + 1]
-        grad_n[i] += model.behaviour.cone_rotation(c[j:end], force[j:end], nu[i])
+        # the models' former cone_rotation: zeros for FPC, (c_f x x_f) x nu for PCWF and SFCE
+        grad_n[i] += np.zeros(3) if model.size == 1 else cross(cross(c[j:end][:3], force[j:end][:3]), nu[i])
     return grad_p, grad_n
 
 
@@ -60,8 +61,13 @@ def _former_support_arrays(contacts):
     tangents = tangent_bases(nu)
     for i, model in enumerate(contacts.models):
         block = G[:, offsets[i] : offsets[i + 1]]
-        normal_part = model.behaviour.normal_part(nu[i])
-        B = model.behaviour.dual_norm_map(tangents[i], contacts.mu[i], contacts.torsion_mu[i])
+        mu, torsion_mu, size = contacts.mu[i], contacts.torsion_mu[i], model.size
+        # the models' former normal_part and dual_norm_map (FPC size 1, PCWF 3, SFCE 4)
+        normal_part = {1: np.ones(1), 3: np.array(nu[i], dtype=float), 4: np.concatenate([nu[i], [0.0]])}[size]
+        B = {1: np.zeros((0, 1)), 3: mu * tangents[i].T, 4: np.zeros((3, 4))}[size]
+        if size == 4:
+            B[:2, :3] = mu * tangents[i].T
+            B[2, 3] = torsion_mu
         normal_parts.append(normal_part)
         Bs.append(B)
         a[i] = block @ normal_part
@@ -207,3 +213,16 @@ def test_the_slice_budgets_plane_data_is_the_former_stack(models):
             for new, old in zip((data.q, data.A, data.b, data.kinds, data.sizes, data.blocks), former):
                 assert _identical(new, np.asarray(old, dtype=np.asarray(new).dtype))
             assert data.A.flags.c_contiguous and data.kinds.dtype == data.sizes.dtype == data.blocks.dtype == np.int64
+
+
+@pytest.mark.parametrize("models", MODEL_SETS[:6], ids=lambda m: "-".join(sorted(set(m))) + f"-{len(m)}")
+def test_one_contacts_cone_rotation_is_its_former_formula(models):
+    """cone_rotation (the margin's per-contact term) is now cone_rotations of one row."""
+    rng = np.random.default_rng(30 + len(models))
+    contacts = _random_contacts(rng, models)
+    nu, offsets = -contacts.normals, contacts.offsets
+    c, y = rng.normal(size=offsets[-1]), rng.normal(size=offsets[-1])
+    for i, model in enumerate(contacts.models):
+        j, end = offsets[i], offsets[i + 1]
+        former = np.zeros(3) if model.size == 1 else cross(cross(c[j:end][:3], y[j:end][:3]), nu[i])
+        assert _identical(model.behaviour.cone_rotation(c[j:end], y[j:end], nu[i]), former)

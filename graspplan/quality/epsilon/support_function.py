@@ -22,6 +22,7 @@ import enum
 import numpy as np
 
 from ...cones import project
+from ...contact_models import groups
 from ...contacts import ContactSet, grasp_map
 from ...vectors import tangent_bases
 
@@ -65,30 +66,25 @@ class SupportFunction:
         tangents = tangent_bases(nu)  # (k, 3, 2): orthonormal tangent bases, one batched call
         self.a = np.zeros((k, 6))
         self.M = np.zeros((k, 3, 6))
-        models = contacts.models
-        behaviour = models[0].behaviour
-        if all(model is models[0] for model in models):
-            # one model: contact i's block of G is blocks[i], the same view as the slice below, so each
-            # batched product is the same BLAS call on the same operands (tests/test_worst_direction_data.py)
-            blocks = self.G.reshape(6, k, behaviour.size).transpose(1, 0, 2)
-            normal_parts = behaviour.normal_parts(nu)
-            B = behaviour.dual_norm_maps(tangents, contacts.mu, contacts.torsion_mu)
-            self.normal_parts = list(normal_parts)  # nu~_i, stacked like x_i
-            self.B = list(B)
-            self.a[:] = np.matmul(blocks, normal_parts[:, :, None])[:, :, 0]
-            self.M[:, : B.shape[1]] = np.matmul(B, blocks.transpose(0, 2, 1))
-        else:
-            self.normal_parts, self.B = [], []
-            for i, model in enumerate(models):
+        mu, torsion_mu = contacts.mu, contacts.torsion_mu
+        self.normal_parts, self.B = [None] * k, [None] * k  # nu~_i (stacked like x_i) and B_i
+        for behaviour, members, _ in groups(contacts.models):
+            normal_parts = behaviour.normal_parts(nu[members])
+            B = behaviour.dual_norm_maps(tangents[members], mu[members], torsion_mu[members])
+            for position, i in enumerate(members):
+                self.normal_parts[i], self.B[i] = normal_parts[position], B[position]
+            if len(members) == k:
+                # one model (every job's): contact i's block of G is blocks[i], the same view as
+                # G[:, offsets[i]:offsets[i + 1]], so each batched product is the same BLAS call on
+                # the same operands as the loop's below (tests/test_worst_direction_data.py)
+                blocks = self.G.reshape(6, k, behaviour.size).transpose(1, 0, 2)
+                self.a[:] = np.matmul(blocks, normal_parts[:, :, None])[:, :, 0]
+                self.M[:, : B.shape[1]] = np.matmul(B, blocks.transpose(0, 2, 1))
+                continue
+            for position, i in enumerate(members):
                 block = self.G[:, offsets[i] : offsets[i + 1]]
-                behaviour = model.behaviour
-                normal_part = behaviour.normal_part(nu[i])
-                B = behaviour.dual_norm_map(tangents[i], contacts.mu[i], contacts.torsion_mu[i])
-                self.normal_parts.append(normal_part)
-                self.B.append(B)
-                self.a[i] = block @ normal_part
-                rows = B @ block.T
-                self.M[i, : len(rows)] = rows
+                self.a[i] = block @ normal_parts[position]
+                self.M[i, : B.shape[1]] = B[position] @ block.T
         self.cache = {}  # solver templates keyed by purpose (see worst_direction.tangent_plane_step)
         # the compiled L2 values apply where every model has a kernel code (SFCE projections: numpy)
         self._l2_codes = None
