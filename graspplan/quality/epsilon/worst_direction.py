@@ -30,6 +30,7 @@ Two implementations of the same iteration (``COMPILED`` chooses; the tests compa
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,6 +81,8 @@ def _fixed_coefficients(dimension: int, count: int) -> np.ndarray:
     return coefficients / np.linalg.norm(coefficients, axis=1)[:, None]
 
 
+#: cosine of the least angle (0.3 rad) between two raced seeds
+_DISTINCT = float(np.cos(0.3))
 APEX_SEEDS = 48  # directions per contact in the subspace where its cone's apex is supporting
 APEX_RACERS = 1  # apex seeds raced beside the ``refinements`` best of the others
 
@@ -107,19 +110,44 @@ def apex_directions(support: SupportFunction) -> np.ndarray:
     return np.vstack([directions, -directions])
 
 
+def _unit_rows(directions: np.ndarray) -> np.ndarray:
+    """Each row divided by its length (row by row: the same numbers alone or stacked with others,
+    tests/test_worst_direction_data.py)."""
+    return directions / np.linalg.norm(directions, axis=1)[:, None]
+
+
+@functools.lru_cache(maxsize=1)
+def _fixed_seeds() -> np.ndarray:
+    """The seeds every search screens: +-axes and the fixed random directions, as unit rows
+    (read-only)."""
+    seeds = _unit_rows(np.vstack([np.eye(6), -np.eye(6), _fixed_directions()]))
+    seeds.setflags(write=False)
+    return seeds
+
+
 def seed_directions(support: SupportFunction, starts=None) -> np.ndarray:
     """Candidate unit directions: warm starts, +-left singular vectors of G, +-axes, fixed ones,
     and (L1, LINF) the apex directions of :func:`apex_directions`."""
     U = np.linalg.svd(support.G, full_matrices=True)[0]
-    blocks = [U.T[::-1], -U.T[::-1], np.eye(6), -np.eye(6), _fixed_directions()]
+    head = [U.T[::-1], -U.T[::-1]]
+    if starts is not None:
+        head.insert(0, np.atleast_2d(np.asarray(starts, dtype=float)))
     apex = support.cache.get("apex")
     if apex is None:
         apex = support.cache["apex"] = apex_directions(support)
-    blocks.append(apex)
-    if starts is not None:
-        blocks.insert(0, np.atleast_2d(np.asarray(starts, dtype=float)))
-    seeds = np.vstack(blocks)
-    return seeds / np.linalg.norm(seeds, axis=1)[:, None]
+    unit_apex = support.cache.get("unit apex")
+    if unit_apex is None:
+        unit_apex = support.cache["unit apex"] = _unit_rows(apex)
+    return np.concatenate([_unit_rows(np.concatenate(head)), _fixed_seeds(), unit_apex])
+
+
+def _length(v) -> float:
+    """``|v|`` of a vector: what ``numpy.linalg.norm(v)`` computes for a 1-D float array (the
+    square root of ``v.dot(v)``), without its argument handling (a few microseconds a call,
+    thousands of calls a job); anything else goes to ``numpy.linalg.norm``."""
+    if type(v) is np.ndarray and v.ndim == 1 and v.dtype == np.float64:
+        return math.sqrt(v.dot(v))
+    return float(np.linalg.norm(v))
 
 
 def _not_closed(support: SupportFunction, d: np.ndarray) -> bool:
@@ -140,9 +168,9 @@ def refine_reference(support: SupportFunction, d0: np.ndarray, max_steps: int = 
     -------
     value, direction, force, steps
     """
-    d = d0 / np.linalg.norm(d0)
+    d = d0 / _length(d0)
     h = float(support.values(d[None, :])[0])
-    force = support.support(d)[1]
+    force = None  # every step sets it; without a step it is the closed-form support's (below)
     steps = 0
     images, residuals = [], []
     while steps < max_steps and h > 0:
@@ -161,11 +189,12 @@ def refine_reference(support: SupportFunction, d0: np.ndarray, max_steps: int = 
         if len(images) > 1:
             R = np.array(residuals)
             # min |sum a_i r_i| with sum a_i = 1
-            gram = R @ R.T + 1e-14 * np.eye(len(R)) * float(np.trace(R @ R.T))
+            products = R @ R.T
+            gram = products + 1e-14 * np.eye(len(R)) * float(np.trace(products))
             weights = np.linalg.solve(gram, np.ones(len(R)))
             weights /= weights.sum()
             mixed = weights @ np.array(images)
-            norm = np.linalg.norm(mixed)
+            norm = _length(mixed)
             if norm > 0:
                 mixed /= norm
                 mixed_value = float(support.values(mixed[None, :])[0])
@@ -176,7 +205,9 @@ def refine_reference(support: SupportFunction, d0: np.ndarray, max_steps: int = 
             break
     if h <= 0 or _not_closed(support, d):
         return 0.0, d, np.zeros(support.G.shape[1]), steps
-    if force is None:
+    if steps == 0:  # no step was taken (max_steps < 1): the maximising force of h at d
+        return h, d, support.support(d)[1], steps
+    if force is None:  # the last d was a mixed one: its force comes from one more step
         image, force = tangent_plane_step(support, d)
         steps += 1
         image_value = float(support.values(image[None, :])[0])
@@ -195,6 +226,7 @@ class KernelData:
     rows: np.ndarray  # (k,) rows of B_i (0 FPC, 2 PCWF, 3 SFCE)
     offsets: np.ndarray  # (k + 1,)
     budget: int
+    head: tuple = ()  # the arguments of kernels.refine before the start direction, in order
 
 
 def kernel_data(support: SupportFunction) -> KernelData:
@@ -214,7 +246,9 @@ def kernel_data(support: SupportFunction) -> KernelData:
 
         budget = kernels.L1 if support.budget is Budget.L1 else kernels.LINF
         offsets = np.asarray(support.contacts.offsets, dtype=np.int64)
-        data = support.cache["kernel"] = KernelData(plane_data(support), normal_parts, B, rows, offsets, budget)
+        plane = plane_data(support)
+        head = (plane.q, plane.A, plane.b, plane.kinds, plane.sizes, support.a, support.M, plane.blocks, rows, normal_parts, B, offsets, budget)
+        data = support.cache["kernel"] = KernelData(plane, normal_parts, B, rows, offsets, budget, head)
     return data
 
 
@@ -238,12 +272,8 @@ def _refine_compiled(support: SupportFunction, d0: np.ndarray, max_steps: int):
     the force being the last step's approximate dual (see :func:`refine`)."""
     from . import kernels
 
-    data = kernel_data(support)
-    plane = data.plane
-    status, value, direction, force, steps = kernels.refine(
-        plane.q, plane.A, plane.b, plane.kinds, plane.sizes, support.a, support.M, plane.blocks, data.rows,
-        data.normal_parts, data.B, data.offsets, data.budget, np.asarray(d0, dtype=float), max_steps, 1e-10, 3, COMPILED_GAP,
-    )  # fmt: skip
+    head = kernel_data(support).head
+    status, value, direction, force, steps = kernels.refine(*head, np.asarray(d0, dtype=float), max_steps, 1e-10, 3, COMPILED_GAP)
     if status != kernels.SOLVED:
         return None
     return float(value), direction, force, int(steps)
@@ -314,8 +344,8 @@ def _race(support: SupportFunction, seeds, trial_steps: int, finalists: int):
     """Two rounds: every seed gets ``trial_steps`` compiled steps, then the ``finalists`` lowest
     are refined to convergence; the lowest of those wins (unpolished)."""
     trials, total = [], 0
-    for seed in seeds:
-        trial = refine(support, seed, max_steps=trial_steps, polish=False)
+    for seed in seeds:  # refine(support, seed, trial_steps, polish=False) on the compiled path
+        trial = _refine_compiled(support, seed, trial_steps) or refine_reference(support, seed, max_steps=trial_steps)
         total += trial[3]
         if trial[0] <= 0:
             return trial, total
@@ -323,7 +353,7 @@ def _race(support: SupportFunction, seeds, trial_steps: int, finalists: int):
     trials.sort(key=lambda t: t[0])
     best = None
     for trial in trials[:finalists]:
-        final = refine(support, trial[1], polish=False)
+        final = _refine_compiled(support, trial[1], 20) or refine_reference(support, trial[1], max_steps=20)
         total += final[3]
         if best is None or final[0] < best[0]:
             best = final
@@ -364,13 +394,16 @@ def worst_direction(
     warm = 0 if starts is None else len(np.atleast_2d(starts))
     chosen = [index for index in range(warm) if values[index] > 0]  # warm starts are always raced
     apex_count = APEX_RACERS if apex_racers is None else apex_racers
+    rows = [seeds[j] for j in chosen]  # the chosen seeds' rows, for the distance test
     for pool, count in ((order[(order >= warm) & (order < apex_start)], refinements), (order[order >= apex_start], apex_count)):
         picked = 0
         for index in pool:
             if picked >= count:
                 break
-            if all(seeds[index] @ seeds[j] < np.cos(0.3) for j in chosen):
+            row = seeds[index]
+            if all(row @ other < _DISTINCT for other in rows):
                 chosen.append(index)
+                rows.append(row)
                 picked += 1
     if _compiled(support):
         best, total = _race(support, [seeds[index] for index in chosen], trial_steps, finalists)
@@ -390,7 +423,7 @@ def worst_direction(
                 if trial[0] < best[0]:
                     best = trial
     value, direction, force, _ = best
-    stationarity = float(np.linalg.norm(support.G @ force - value * direction))
+    stationarity = float(_length(support.G @ force - value * direction))
     return WorstDirection(value, direction, force, total, stationarity)
 
 
@@ -433,8 +466,9 @@ def plane_data(support: SupportFunction) -> PlaneData:
     problem bounded where h vanishes on an unbounded part of the plane (no force closure); the
     step still never increases h, as ``|y| >= 1`` on the plane.
     """
+    if support.budget is not Budget.L2:
+        return _slice_plane_data(support)
     contacts = support.contacts
-    k = contacts.count
     n = support.G.shape[1]
     rows, kinds, sizes, blocks = [], [], [], []
     count = [0]
@@ -445,51 +479,66 @@ def plane_data(support: SupportFunction) -> PlaneData:
         sizes.append(len(block))
         count[0] += len(block)
 
-    if support.budget is Budget.L2:
-        nz = 6 + n + 1
-        q = np.zeros(nz)
-        q[-1] = 1.0
-    else:
-        ts = k if support.budget is Budget.LINF else 1
-        nz = 6 + ts
-        q = np.zeros(nz)
-        q[6:] = 1.0
+    nz = 6 + n + 1
+    q = np.zeros(nz)
+    q[-1] = 1.0
     head = np.zeros((1, nz))
     head[0, :6] = 1.0  # placeholder for d
     add(head, ZERO)
     region = np.zeros((7, nz))  # |y| <= radius: keeps the problem bounded outside force closure
     region[1:, :6] = -np.eye(6)
     add(region, SOC)
-    if support.budget is Budget.L2:
-        block = np.zeros((1 + n, nz))
-        block[0, -1] = -1.0
-        block[1:, :6] = -support.G.T
-        block[1:, 6 : 6 + n] = np.eye(n)
-        blocks.append(count[0])
-        add(block, SOC)
-        for i, model in enumerate(contacts.models):
-            j = 6 + contacts.offsets[i]
-            # v_i in the dual cone: nu~ . v_i >= |B_i v_i| (FPC: v_i >= 0, B empty)
-            block = np.zeros((1 + len(support.B[i]), nz))
-            block[0, j : j + model.size] = support.normal_parts[i]  # cone value -nu . v_f
-            block[1:, j : j + model.size] = -support.B[i]  # dual norm of v's tangential part
-            add(block, model.behaviour.cone_kind)
-    else:
-        for i in range(k):
-            m = len(support.B[i])
-            block = np.zeros((1 + m, nz))
-            block[0, :6] = support.a[i]
-            block[0, 6 + (i if ts > 1 else 0)] = -1.0
-            block[1:, :6] = -support.M[i, :m]
-            blocks.append(count[0])
-            add(block, SOC if m else NONNEG)
-        block = np.zeros((ts, nz))
-        block[:, 6:] = -np.eye(ts)
-        add(block, NONNEG)
+    block = np.zeros((1 + n, nz))
+    block[0, -1] = -1.0
+    block[1:, :6] = -support.G.T
+    block[1:, 6 : 6 + n] = np.eye(n)
+    blocks.append(count[0])
+    add(block, SOC)
+    for i, model in enumerate(contacts.models):
+        j = 6 + contacts.offsets[i]
+        # v_i in the dual cone: nu~ . v_i >= |B_i v_i| (FPC: v_i >= 0, B empty)
+        block = np.zeros((1 + len(support.B[i]), nz))
+        block[0, j : j + model.size] = support.normal_parts[i]  # cone value -nu . v_f
+        block[1:, j : j + model.size] = -support.B[i]  # dual norm of v's tangential part
+        add(block, model.behaviour.cone_kind)
     b = np.zeros(count[0])
     b[0] = 1.0
     b[1] = _PLANE_RADIUS
     return PlaneData(q, np.vstack(rows), b, np.array(kinds, dtype=np.int64), np.array(sizes, dtype=np.int64), np.array(blocks, dtype=np.int64))
+
+
+def _slice_plane_data(support: SupportFunction) -> PlaneData:
+    """:func:`plane_data` for L1 / LINF, written row by row into one array: the placeholder row 0
+    for d, the trust region (7 rows), per contact ``(a_i . y - t_i, -M_i y)`` (1 + m_i rows; a
+    half-line for FPC, m_i = 0) and ``t >= 0`` (the same entries, signed zeros included, as
+    stacking one block per cone: tests/test_worst_direction_data.py)."""
+    k = support.contacts.count
+    ts = k if support.budget is Budget.LINF else 1
+    nz = 6 + ts
+    q = np.zeros(nz)
+    q[6:] = 1.0
+    m = [len(B) for B in support.B]
+    total = 8 + k + sum(m) + ts
+    A = np.zeros((total, nz))
+    A[0, :6] = 1.0  # placeholder for d
+    A[2:8, :6] = -np.eye(6)  # |y| <= radius: keeps the problem bounded outside force closure
+    kinds, sizes, blocks = [ZERO, SOC], [1, 7], []
+    row = 8
+    for i in range(k):
+        A[row, :6] = support.a[i]
+        A[row, 6 + (i if ts > 1 else 0)] = -1.0
+        A[row + 1 : row + 1 + m[i], :6] = -support.M[i, : m[i]]
+        blocks.append(row)
+        kinds.append(SOC if m[i] else NONNEG)
+        sizes.append(1 + m[i])
+        row += 1 + m[i]
+    A[row:, 6:] = -np.eye(ts)
+    kinds.append(NONNEG)
+    sizes.append(ts)
+    b = np.zeros(total)
+    b[0] = 1.0
+    b[1] = _PLANE_RADIUS
+    return PlaneData(q, A, b, np.array(kinds, dtype=np.int64), np.array(sizes, dtype=np.int64), np.array(blocks, dtype=np.int64))
 
 
 def _plane_problem(support: SupportFunction) -> _PlaneProblem:
@@ -540,4 +589,4 @@ def tangent_plane_step(support: SupportFunction, d: np.ndarray):
             if m:
                 x_i = x_i - support.B[i].T @ z[row + 1 : row + 1 + m]
             force[offsets[i] : offsets[i + 1]] = x_i
-    return y / np.linalg.norm(y), force
+    return y / _length(y), force
