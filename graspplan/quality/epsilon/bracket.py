@@ -439,15 +439,17 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             if found.value < worst.value:
                 worst, upper = found, found.value
                 continue  # the same polygons again, refocused at the new worst force
-        below = upper * (1.0 - target)
+        enumerated = isinstance(hull, Facets)  # else Qhull's: fewer, smaller refinements
         refined += 1
-        if isinstance(hull, Facets):
+        if refined > (REFINEMENTS if enumerated else QHULL_REFINEMENTS):
+            refined = REFINEMENTS + 1  # the last resort next
+            continue
+        below = upper * (1.0 - target)
+        if enumerated:
             more = _facet_angles(support, hull, below, fine_edges, known=extra)
             edges, levels = fine_edges, fine_levels
-        else:  # Qhull's
+        else:
             more = _facet_angles(support, hull, below, edges, QHULL_FACET_FOCUS, known=extra)
-            if refined > QHULL_REFINEMENTS:
-                refined = REFINEMENTS + 1  # the last resort next
         extra = [np.concatenate([old, new]) for old, new in zip(extra, more)]
     return Bracket(min(lower, upper), upper, worst, points, rounds)
 
