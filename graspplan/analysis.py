@@ -50,9 +50,6 @@ def applicable_metrics(models, task=None) -> list[str]:
 #: default), beside the job's own quality metric; ``output.bounds: all`` brackets every metric
 #: found by a nonconvex search.
 BRACKETED = ("epsilon_l1", "max_normal_force")
-#: metrics that are one computation: bracketing one brackets the others (g1 is epsilon_l2 squared,
-#: g2 is 1 / epsilon_l1), so that their values stay consistent (verify checks that they are)
-SAME_BRACKET = {"max_transfer": ("epsilon_l2",), "epsilon_l2": ("max_transfer",), "max_normal_force": ("epsilon_l1",), "epsilon_l1": ("max_normal_force",)}
 
 
 def analyse(
@@ -90,14 +87,18 @@ def analyse(
         ``output.bounds`` adds).
     """
     names = applicable_metrics(contacts.models, task) if names is None else list(names)
-    own = () if quality is None else (quality, *SAME_BRACKET.get(quality, ()))
+    # the epsilons of the quality's budget are one computation (g1 is epsilon_l2 squared, g2 is
+    # 1 / epsilon_l1): all are bracketed with it, so that their values stay consistent (verify
+    # checks that they are)
+    budget = None if quality is None else getattr(quality_registry.get(quality, compiled=compiled, tolerances=tolerances, task=task), "budget", None)
     metrics, bounds, reasons = {}, {}, {}
     functions = {}
     separating = None  # an epsilon's worst direction at radius 0: a candidate negative certificate
     for name in names:
         function = functions[name] = quality_registry.get(name, compiled=compiled, tolerances=tolerances, task=task)
         try:
-            bracket = brackets == "all" or (brackets != "none" and (name in BRACKETED or name in own))
+            own = name == quality or (budget is not None and getattr(function, "budget", None) == budget)
+            bracket = brackets == "all" or (brackets != "none" and (name in BRACKETED or own))
             evaluation = function.evaluate(contacts, gradient=False, bounds=bracket)
         except (SolverError, np.linalg.LinAlgError) as error:
             metrics[name] = None

@@ -159,12 +159,12 @@ def test_placed_support_points_lie_in_the_body(model, budget):
     its projection (L2: the forces are in the cones with |x| = 1, checked from their definition)."""
     from graspplan.cones import cone_value, project
     from graspplan.quality.epsilon.bracket import WIDTH as goal
-    from graspplan.quality.epsilon.bracket import _greedy_points
+    from graspplan.quality.epsilon.bracket import _placed
 
     contacts = closed_grasp(model, 4, 0)
     support = SupportFunction(contacts, budget)
     worst = wd.worst_direction(support)
-    points = _greedy_points(support, worst, worst.value * (1 - goal / 4))
+    points = _placed(support, worst, worst.value * (1 - goal / 4))[1]
     assert len(points) > 20
     D = np.random.default_rng(3).normal(size=(400, 6))
     D /= np.linalg.norm(D, axis=1)[:, None]

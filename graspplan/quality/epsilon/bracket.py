@@ -58,16 +58,15 @@ def bracket(
     worst: WorstDirection,
     tolerance: float = 1e-6,
     max_rounds: int = 12,
-    max_points: int | None = None,
     facets_per_round: int = 8,
     pyramid_edges: int = 32,
 ) -> Bracket:
     """Bracket r between the inradius of an inner polytope of points of K and ``h(d*)``.
 
     L1 with FPC/PCWF contacts: :func:`_focused_bracket`; otherwise :func:`_support_point_bracket`
-    (``max_rounds`` hulls at most; ``max_points`` is no longer used: ``MAX_POINTS`` caps the hull).
-    The margin subtracted from the inradius is ``1e-12`` times the largest point norm, covering
-    Qhull's rounding of the facet equations.
+    (``max_rounds`` hulls at most; ``MAX_POINTS`` caps the hull). The margin subtracted from the
+    inradius is ``ROUNDING`` times the largest point norm, covering Qhull's rounding of the facet
+    equations.
     """
     upper = worst.value
     if upper <= 0:
@@ -82,7 +81,6 @@ def bracket(
 LOCAL_RADII = 0.03 * 1.5 ** np.arange(10)
 LOCAL_DIRECTIONS = 320
 GLOBAL_TESTS = 1200  # fixed random unit directions of R^6 beside the seeds
-GREEDY_LIMIT = 160  # support points the greedy placement may add
 GREEDY_BATCH = 8  # points added per greedy round
 GREEDY_CANDIDATES = 256  # candidate support points per round (at the tests furthest below)
 GREEDY_SHARE = 0.1  # the greedy placement aims at h(d*) (1 - GREEDY_SHARE * WIDTH) on its tests
@@ -135,15 +133,11 @@ def _points(support: SupportFunction, D: np.ndarray) -> np.ndarray:
     would bloat the hull k-fold), else :meth:`SupportFunction.support_points`."""
     if support.budget is not Budget.L1:
         return support.support_points(D)
-    D = np.atleast_2d(D)
-    raw, MD, norms = support.raw(D)
-    rows = np.arange(len(D))
+    raw, W = support.slice_points(D)
+    rows = np.arange(len(raw))
     active = np.argmax(raw, axis=1)
     keep = raw[rows, active] > 0
-    rows, active = rows[keep], active[keep]
-    MD, norms = MD[rows, active], norms[rows, active]
-    U = np.divide(MD, norms[:, None], out=np.zeros_like(MD), where=norms[:, None] > 0)
-    return support.a[active] + np.einsum("mjl,mj->ml", support.M[active], U)  # G_i x_i*
+    return W[rows[keep], active[keep]]
 
 
 def _initial_tests(support: SupportFunction, worst: WorstDirection) -> np.ndarray:
@@ -197,18 +191,24 @@ def _cover(support: SupportFunction, tests: np.ndarray, target: float, points: n
     return np.vstack(added), covered
 
 
-def _greedy_points(support: SupportFunction, worst: WorstDirection, target: float) -> np.ndarray:
-    """The placement's first points: :func:`_cover` of :func:`_initial_tests` from
-    :func:`_initial_points`."""
-    return _cover(support, _initial_tests(support, worst), target, _initial_points(support, worst), GREEDY_LIMIT)[0]
+def _placed(support: SupportFunction, worst: WorstDirection, target: float):
+    """The placement: :func:`_cover` of :func:`_initial_tests` from :func:`_initial_points`, coarse
+    to fine (``COARSE_LEVELS`` below h(d*), then ``target``) under the ``MAX_POINTS`` cap: where
+    the points run out before the finest level, as on a round body whose h is near r everywhere,
+    they are spread over the whole sphere first. Returns ``(tests, points, covered)``."""
+    tests = _initial_tests(support, worst)
+    points, covered = _initial_points(support, worst), None
+    for goal in (*(worst.value * (1.0 - level) for level in COARSE_LEVELS), target):
+        points, covered = _cover(support, tests, goal, points, MAX_POINTS - len(points), covered)
+    return tests, points, covered
 
 
 def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> Bracket:
     """The L2 budget's, and L1 / LINF with soft fingers': the hull of support points placed near
-    d* by :func:`_greedy_points`, then refined for up to ``max_rounds`` rounds at the facets
+    d* by :func:`_placed`, then refined for up to ``max_rounds`` rounds at the facets
     nearest the origin (adding the support points in their normal directions; a normal whose h
     beats the current d* restarts the local search from it) until the relative width is at
-    most ``max(WIDTH, tolerance)``. The margin subtracted from the inradius is ``1e-12`` times
+    most ``max(WIDTH, tolerance)``. The margin subtracted from the inradius is ``ROUNDING`` times
     the largest point norm, covering the rounding of the facet equations and of the support
     points (each exact to rounding)."""
     upper = worst.value
@@ -228,17 +228,10 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
     for index in chosen:
         value, direction, force, steps = refine(support, far[index])
         if value < upper * (1.0 - 1e-9):
-            stationarity = float(np.linalg.norm(support.G @ force - value * direction))
-            worst = WorstDirection(value, direction, force, worst.steps + steps, stationarity)
+            worst = _worst(support, value, direction, force, worst.steps + steps)
             upper = value
     target = upper * (1.0 - goal * GREEDY_SHARE)
-    tests = _initial_tests(support, worst)
-    # coarse to fine: where the points run out (MAX_POINTS) before the finest level, as on a
-    # round body whose h is near r everywhere, they are spread over the whole sphere first
-    points = _initial_points(support, worst)
-    covered = None
-    for level in (*COARSE_LEVELS, goal * GREEDY_SHARE):
-        points, covered = _cover(support, tests, upper * (1.0 - level), points, MAX_POINTS - len(points), covered)
+    tests, points, covered = _placed(support, worst, target)
     lower = 0.0
     rounds = 0
     for rounds in range(1, max_rounds + 1):
@@ -248,7 +241,7 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
                 return _former_bracket(support, worst, tolerance, max_rounds, facets_per_round)
             break
         scale = float(np.max(np.linalg.norm(points, axis=1)))
-        lower = max(lower, radius - 1e-12 * scale)
+        lower = max(lower, radius - ROUNDING * scale)
         if upper - lower <= goal * upper or len(points) >= MAX_POINTS:
             break
         # the normals of the facets below the target are where the tests were too sparse: they
@@ -276,9 +269,13 @@ def _refined_below(support: SupportFunction, worst: WorstDirection, normals: np.
     if values[best] < upper * (1.0 - 1e-9):
         value, direction, force, steps = refine(support, normals[best])
         if value < upper:
-            stationarity = float(np.linalg.norm(support.G @ force - value * direction))
-            return WorstDirection(value, direction, force, worst.steps + steps, stationarity)
+            return _worst(support, value, direction, force, worst.steps + steps)
     return worst
+
+
+def _worst(support: SupportFunction, value, direction, force, steps) -> WorstDirection:
+    """A local search's result as a :class:`WorstDirection` (its stationarity ``|G x - h d|``)."""
+    return WorstDirection(value, direction, force, steps, float(np.linalg.norm(support.G @ force - value * direction)))
 
 
 def _former_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> Bracket:
@@ -296,7 +293,7 @@ def _former_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> 
         if hull is None:
             break
         scale = float(np.max(np.linalg.norm(points, axis=1)))
-        lower = max(lower, radius - 1e-12 * scale)
+        lower = max(lower, radius - ROUNDING * scale)
         if upper - lower <= tolerance * upper or len(points) >= max_points:
             break
         distances = -hull.equations[:, -1]
@@ -499,8 +496,7 @@ def _search_from_facets(support: SupportFunction, worst: WorstDirection, hull, c
         value, direction, force, more = refine(support, normal)
         steps += more
         if value < worst.value * (1.0 - 1e-12):
-            stationarity = float(np.linalg.norm(support.G @ force - value * direction))
-            worst = WorstDirection(value, direction, force, steps, stationarity)
+            worst = _worst(support, value, direction, force, steps)
     return worst
 
 

@@ -162,6 +162,13 @@ class SupportFunction:
         positive = raw > 0
         return float(raw[positive].sum()), forces[positive].sum(axis=0)
 
+    def slice_points(self, D: np.ndarray):
+        """Every contact's slice maximiser as a wrench, ``G_i x_i* = a_i + M_i^T u_i``, at each
+        direction of D (m, 6): ``(raw (m, k), W (m, k, 6))``, ``raw`` as in :meth:`raw`."""
+        raw, MD, norms = self.raw(np.atleast_2d(np.asarray(D, dtype=float)))
+        U = np.divide(MD, norms[:, :, None], out=np.zeros_like(MD), where=norms[:, :, None] > 0)
+        return raw, self.a[None, :, :] + np.einsum("kjl,mkj->mkl", self.M, U)
+
     def support_points(self, D: np.ndarray) -> np.ndarray:
         """Points of K_U (wrenches G x with x in FC ∩ U) found in the directions D (m, 6), in one
         batch.
@@ -178,9 +185,7 @@ class SupportFunction:
             norms = np.linalg.norm(projected, axis=1)
             keep = norms > 0
             return (projected[keep] / norms[keep, None]) @ self.G.T
-        raw, MD, norms = self.raw(D)
-        U = np.divide(MD, norms[:, :, None], out=np.zeros_like(MD), where=norms[:, :, None] > 0)
-        W = self.a[None, :, :] + np.einsum("kjl,mkj->mkl", self.M, U)  # (m, k, 6): G_i x_i*
+        raw, W = self.slice_points(D)
         positive = raw > 0
         if self.budget is Budget.L1:
             return W[positive]

@@ -344,8 +344,8 @@ def _race(support: SupportFunction, seeds, trial_steps: int, finalists: int):
     """Two rounds: every seed gets ``trial_steps`` compiled steps, then the ``finalists`` lowest
     are refined to convergence; the lowest of those wins (unpolished)."""
     trials, total = [], 0
-    for seed in seeds:  # refine(support, seed, trial_steps, polish=False) on the compiled path
-        trial = _refine_compiled(support, seed, trial_steps) or refine_reference(support, seed, max_steps=trial_steps)
+    for seed in seeds:
+        trial = refine(support, seed, max_steps=trial_steps, polish=False)
         total += trial[3]
         if trial[0] <= 0:
             return trial, total
@@ -353,7 +353,7 @@ def _race(support: SupportFunction, seeds, trial_steps: int, finalists: int):
     trials.sort(key=lambda t: t[0])
     best = None
     for trial in trials[:finalists]:
-        final = _refine_compiled(support, trial[1], 20) or refine_reference(support, trial[1], max_steps=20)
+        final = refine(support, trial[1], polish=False)
         total += final[3]
         if best is None or final[0] < best[0]:
             best = final
