@@ -236,17 +236,50 @@ def _capped_step(step: float | None, largest: float, size: float, settings: Flow
 
 def _line_search(problem, sample, gradient, loss: float, gnorm2: float, largest: float, step: float, settings):
     """Backtracking (Armijo) along ``-gradient`` from ``step``: ``(accepted, step)``, ``accepted``
-    ``(trial, loss, gradient, evaluation)`` or None, ``step`` the last length tried."""
+    ``(trial, loss, gradient, evaluation)`` or None, ``step`` the last length tried. It gives up
+    when the step reaches rounding, or when the trial losses stand above ``loss`` by a gap that
+    does not close (:func:`_gap_stays_open`)."""
     size = problem.surface.size
+    floor = settings.tolerance * max(1.0, abs(loss))
+    rises = []
     for _ in range(60):
         trial = problem.surface.step(sample, -step * gradient)
         new_loss, new_gradient, new_evaluation, _ = _try_loss(problem, trial)
         if new_loss is not None and new_loss <= loss - settings.tolerances.armijo * step * gnorm2:
             return (trial, new_loss, new_gradient, new_evaluation), step
+        rises.append(None if new_loss is None else new_loss - loss)
+        if step * largest <= GAP_MOVE * size and _gap_stays_open(rises, floor):
+            break
         step *= settings.tolerances.line_search_shrink
         if step * largest < 1e-15 * size:
             break
     return None, step
+
+
+#: a line search gives up once the losses of ``GAP_TRIALS`` successive trials, each moving no
+#: contact by more than ``GAP_MOVE`` of the object's size, all stand above the current loss by more
+#: than the value tolerance, by rises within ``GAP_BAND`` of each other (one halving to the next).
+#: The loss is continuous in the contacts, so along a short step its rise over the current loss
+#: goes to 0 with the step (in proportion, or faster): a rise that stays put is a gap, and no
+#: shorter step closes it. It is the usual end of a g2 flow at a kink: the current point's worst
+#: direction is a local minimum only, and the trials' searches, warm-started from the flow's
+#: memory, found a lower one (the current value is too good; the finishing recheck of a chosen
+#: start, :func:`graspplan.multistart.rechecked`, evaluates it again and flows on). Before this
+#: test such a search halved the step down to rounding, about 20 more evaluations each, for the
+#: same end (benchmarks/bench_speed.py, docs/speed.md).
+GAP_TRIALS = 4
+GAP_MOVE = 1e-3
+GAP_BAND = (0.9, 1.1)
+
+
+def _gap_stays_open(rises: list, floor: float) -> bool:
+    """Whether the last ``GAP_TRIALS`` rises of the trial losses over the current loss are all
+    above ``floor`` and each within ``GAP_BAND`` of the one before."""
+    last = rises[-GAP_TRIALS:]
+    if len(last) < GAP_TRIALS or any(rise is None or not rise > floor for rise in last):
+        return False
+    low, high = GAP_BAND
+    return all(low * before <= after <= high * before for before, after in zip(last, last[1:]))
 
 
 def _with_sampling(problem, sample, gradient, loss: float, accepted, short: int, settings):
