@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from graspplan.contacts import ContactSet, grasp_map_adjoint
+from graspplan.quality.epsilon import tangent_plane
 from graspplan.quality.epsilon import worst_direction as wd
 from graspplan.quality.epsilon.functions import epsilon_gradient
 from graspplan.quality.epsilon.support_function import Budget, SupportFunction
@@ -198,7 +199,7 @@ def _former_slice_plane_data(support):
     add(block, NONNEG)
     b = np.zeros(count[0])
     b[0] = 1.0
-    b[1] = wd._PLANE_RADIUS
+    b[1] = tangent_plane._PLANE_RADIUS
     return q, np.vstack(rows), b, kinds, sizes, blocks
 
 

@@ -53,11 +53,13 @@ def kernels_cached(module=None, names=ENTRY_POINTS) -> bool:
         from ..solvers import conic_kernels
         from .epsilon import kernels as module
 
-        from .epsilon import polygon_kernels
+        from .epsilon import l2_kernels, polygon_kernels
 
         # the worst-direction kernels call the conic solver, cached in its own module's folder;
-        # the L1 bracket of three point contacts enumerates its facets on its own kernel
-        if not (_dispatcher_cached(conic_kernels.conic_solve) and _dispatcher_cached(polygon_kernels.enumerate_facets)):
+        # the L1 bracket of three point contacts enumerates its facets on its own kernel, and the
+        # L2 searches (g1, epsilon_l2) run on theirs
+        others = (conic_kernels.conic_solve, polygon_kernels.enumerate_facets, l2_kernels.l2_search, l2_kernels.l2_refine)
+        if not all(_dispatcher_cached(dispatcher) for dispatcher in others):
             return False
     return all(_dispatcher_cached(getattr(module, name)) for name in names)
 
