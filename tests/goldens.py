@@ -62,16 +62,19 @@ def metric_differences(config: Path, golden_path: Path) -> list:
                     if _fell_back(mine.get(name), name) or _fell_back(theirs.get(name), name):
                         mine.pop(name, None), theirs.pop(name, None)
             if isinstance(mine, dict) and isinstance(theirs, dict) and section in ("bounds", "metrics"):
-                # the support-point bracket (L2, LINF, soft fingers) stops once its width is at most
-                # WIDTH, and its placement is a discrete choice: on a symmetric grasp (Example 4) a
-                # change in the 12th digit of the contacts moves its lower end within that width;
-                # and a bracketed metric's value is its bracket's upper end, h at the lowest worst
-                # direction the probes found: where a dozen minima lie within 0.7 % (Example 1's
-                # grasp), which one they find moves the same way. Those are held to WIDTH
+                # a bracket stops once its width is at most WIDTH, and how it gets there is a
+                # discrete choice (the support-point placement; the focused L1 polygons' facet
+                # angles and refinements): on a grasp with many nearly equal worst directions
+                # (Examples 1, 4 and 5) a change in the 12th digit of the contacts moves its lower
+                # end within that width. A support-point bracketed metric's value is its bracket's
+                # upper end, h at the lowest worst direction the probes found: where a dozen minima
+                # lie within 0.7 % (Example 1's grasp), which one they find moves the same way.
+                # Those are held to WIDTH; the focused L1 values (h at the search's d*) to OTHER_RTOL
                 mine, theirs = dict(mine), dict(theirs)
                 models = {contact.get("model") for contact in e.get("contacts", [])}
                 bracketed = e.get("bounds") or {}
-                for name in [n for n in theirs if n in bracketed and _support_point_bracket(n, models)]:
+                loose = [n for n in theirs if n in bracketed and (section == "bounds" or _support_point_bracket(n, models))]
+                for name in loose:
                     found += _compare(mine.pop(name, None), theirs.pop(name), f".grasps[{g}].{section}.{name}", size, WIDTH)
             found += _compare(mine, theirs, f".grasps[{g}].{section}", size, OTHER_RTOL)
     if len(actual["grasps"]) != len(expected["grasps"]):

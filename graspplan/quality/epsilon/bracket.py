@@ -313,8 +313,9 @@ FACET_SEEDS = 6  # distinct nearest-facet normals searched from (L1 bracket)
 FOCUS_STAGES = ((5, 3), (8, 4))
 #: refinements of the L1 bracket after its first stage, each adding edges where the last
 #: polytope's facets nearest the origin touch the polygons (:func:`_facet_angles`), before the
-#: uniform pyramids of the last resort
-REFINEMENTS = 3
+#: uniform pyramids of the last resort (4: Example 1's grasp needs a fourth where the twelfth digit of its
+#: contacts moves; on 150 random 3-contact grasps none does, so the cost is unchanged)
+REFINEMENTS = 4
 FACET_FOCUS = (4, 2)  # nearest-facet normals refocused on per refinement, focus levels around each
 #: the same for a polytope that Qhull builds (4 or more contacts): Qhull's cost grows steeply with
 #: the points, so a refinement adds fewer, to the first stage's polygons
