@@ -1,5 +1,6 @@
-"""The line search's gap test (graspplan.flow.GAP_TRIALS): a rise of the trial losses that does not
-close as the step shrinks ends the search early, where halving on would end it the same way."""
+"""How a flow of the epsilon family ends: the line search's gap test (graspplan.flow.GAP_TRIALS: a
+rise of the trial losses that does not close as the step shrinks ends the search early, where
+halving on would end it the same way), and the recheck of its end point."""
 
 from __future__ import annotations
 
@@ -75,3 +76,25 @@ def test_example2_ends_at_the_same_grasp_in_fewer_evaluations(monkeypatch):
     # the trials the test skipped all stood above the final loss: none would have been accepted
     final = result.history["value"][-1]
     assert all(math.isfinite(c) and c > final for c in former_calls[len(calls):])
+
+
+@pytest.mark.parametrize("name", ["epsilon_l1", "epsilon_l2"])
+def test_a_recheck_runs_the_polytope_search_only_where_its_race_finds_nothing_lower(name, monkeypatch):
+    """The recheck's wider race finds the worst direction below a too-good flow value on its own
+    (then the polytope search, Qhull's cost, is not run: the continued flow's own recheck runs it);
+    where the race confirms the value, the polytope search looks further."""
+    import graspplan.quality.epsilon.functions as functions
+    from epsilon_helpers import closed_grasp
+    from graspplan.quality import get
+    from graspplan.quality.base import Evaluation
+
+    contacts = closed_grasp("pcwf", 3)
+    quality = get(name)
+    true = quality.evaluate(contacts, gradient=False).value
+    calls = []
+    original = functions.polytope_search
+    monkeypatch.setattr(functions, "polytope_search", lambda support, worst: calls.append(1) or original(support, worst))
+    assert quality.recheck(contacts, Evaluation(true * 1.05))  # the flow saw 5 % too much: the race finds it
+    assert calls == []
+    assert not quality.recheck(contacts, Evaluation(true))  # the value stands: the polytope search confirms it
+    assert calls == [1]

@@ -106,19 +106,21 @@ class Epsilon(QualityFunction):
         return WarmStart() if self.warm_start else None
 
     def recheck(self, contacts: ContactSet, evaluation, memory: WarmStart | None = None) -> bool:
-        """A more thorough solve (a wider race, then the bracket's search from the inner polytope's
-        nearest facets, :func:`~graspplan.quality.epsilon.bracket.polytope_search`): True when it
-        finds a worst direction lower than the flow's ``evaluation`` saw by more than
-        ``tolerances.recheck`` relative; that direction goes into the flow's ``memory``, the warm
-        start of the continued flow."""
+        """A more thorough solve (a wider race, then, where the race alone finds nothing lower, the
+        bracket's search from the inner polytope's nearest facets,
+        :func:`~graspplan.quality.epsilon.bracket.polytope_search`): True when it finds a worst
+        direction lower than the flow's ``evaluation`` saw by more than ``tolerances.recheck``
+        relative; that direction goes into the flow's ``memory``, the warm start of the continued
+        flow (whose own recheck runs the polytope search again where its race finds nothing)."""
         seen = evaluation.details.get(f"epsilon_{self.budget.value}", evaluation.value) if evaluation.details else evaluation.value
         if not (np.isfinite(seen) and seen > 0):
             return False
         support = SupportFunction(contacts, self.budget, self.compiled)
         starts = None if memory is None else memory.starts(contacts)
         thorough = worst_direction(support, starts=starts, refinements=RECHECK, finalists=RECHECK_FINALISTS, apex_racers=RECHECK)
-        worst = polytope_search(support, thorough)
-        if not worst.value < seen * (1.0 - self.tolerances.recheck):
+        lower = seen * (1.0 - self.tolerances.recheck)
+        worst = thorough if thorough.value < lower else polytope_search(support, thorough)
+        if not worst.value < lower:
             return False
         if memory is not None:
             memory.remember(contacts, worst.direction, starts)
