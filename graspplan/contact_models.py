@@ -30,7 +30,7 @@ from .vectors import cross, cross_matrix, first_positive_root
 
 _EYE3 = np.eye(3)
 _EYE3.setflags(write=False)
-#: codes of the compiled L2 support values (quality/epsilon/kernels.py: l2_values)
+#: codes of the compiled L2 projection (quality/epsilon/l2_kernels.py)
 L2_FRICTIONLESS, L2_FRICTION = 0, 1
 
 

@@ -1,6 +1,7 @@
 """The compiled L2 worst-direction search (graspplan.quality.epsilon.l2_kernels) against the
 reference path (Clarabel tangent-plane steps in numpy) and against finite differences: its
-closed-form derivatives, its tangent-plane step, its Newton polish, and the whole search."""
+closed-form derivatives, its tangent-plane step, its Newton polish, and the whole search (its
+fallback to the reference path: tests/test_compiled_worst_direction.py)."""
 
 from __future__ import annotations
 
@@ -93,22 +94,6 @@ def test_soft_fingers_and_uncompiled_support_functions_keep_the_reference_path()
     assert SupportFunction(closed_grasp("sfce", 3), "l2").l2_kernel_arguments is None
     assert SupportFunction(closed_grasp("pcwf", 3), "l2", compiled=False).l2_kernel_arguments is None
     assert SupportFunction(closed_grasp("pcwf", 3), "l1").l2_kernel_arguments is None
-
-
-def test_a_failed_compiled_l2_search_falls_back_to_the_reference_path(monkeypatch):
-    contacts = closed_grasp("pcwf", 4)
-    expected = wd.worst_direction(SupportFunction(contacts, "l2"))
-    calls = []
-
-    def failing(support, d0, max_steps):
-        calls.append(max_steps)
-        return None
-
-    monkeypatch.setattr(wd, "_refine_l2", failing)
-    fallback = wd.worst_direction(SupportFunction(contacts, "l2"))
-    assert calls
-    assert fallback.value == pytest.approx(expected.value, rel=1e-7)
-    assert fallback.stationarity < 1e-6
 
 
 def test_a_grasp_without_force_closure_is_zero_on_the_compiled_path():

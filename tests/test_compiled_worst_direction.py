@@ -139,20 +139,21 @@ def test_compiled_search_agrees_with_the_reference_search(model, count, budget, 
     assert compiled_worst.stationarity <= max(1e-8, 2 * reference.stationarity)
 
 
-def test_failed_compiled_solves_fall_back_to_the_reference_path(monkeypatch):
+@pytest.mark.parametrize("budget, compiled, stationarity", [("l1", "_refine_compiled", 1e-8), ("l2", "_refine_l2", 1e-6)])
+def test_failed_compiled_solves_fall_back_to_the_reference_path(budget, compiled, stationarity, monkeypatch):
     contacts = closed_grasp("pcwf", 4)
-    expected = wd.worst_direction(SupportFunction(contacts, "l1"))
+    expected = wd.worst_direction(SupportFunction(contacts, budget))
     calls = []
 
     def failing(support, d0, max_steps):
         calls.append(max_steps)
         return None
 
-    monkeypatch.setattr(wd, "_refine_compiled", failing)
-    fallback = wd.worst_direction(SupportFunction(contacts, "l1"))
+    monkeypatch.setattr(wd, compiled, failing)
+    fallback = wd.worst_direction(SupportFunction(contacts, budget))
     assert calls  # the compiled path was asked first
     assert fallback.value == pytest.approx(expected.value, rel=1e-7)
-    assert fallback.stationarity < 1e-8
+    assert fallback.stationarity < stationarity
 
 
 def test_failed_polish_falls_back_to_reference_steps(monkeypatch):

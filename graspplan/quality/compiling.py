@@ -1,10 +1,10 @@
 """Which jobs run the compiled kernels, and whether those are compiled yet.
 
-The worst-direction search of the L1 and LINF epsilons (and the L2 support values) has two
-implementations that the tests hold together: the numba kernels of
-:mod:`graspplan.quality.epsilon.kernels` (with the conic solver of
-:mod:`graspplan.solvers.conic_kernels`) and the numpy and Clarabel reference path. The kernels are
-2-3 times faster per search but take about 45 s to compile on a 2-core machine, once:
+The worst-direction search of the epsilons has two implementations that the tests hold together:
+the numba kernels (L1 and LINF: :mod:`graspplan.quality.epsilon.kernels`, with the conic solver of
+:mod:`graspplan.solvers.conic_kernels`; L2 with FPC and PCWF contacts:
+:mod:`graspplan.quality.epsilon.l2_kernels`) and the numpy and Clarabel reference path. The kernels
+are 2-3 times (L2: 10 times) faster per search but take about 45 s to compile on a 2-core machine, once:
 numba caches them on disk (beside the package, in ``__pycache__``; where that folder is not
 writable, in the per-user cache directory, ``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``; or
 in ``$NUMBA_CACHE_DIR`` when that is set).
@@ -21,7 +21,7 @@ from __future__ import annotations
 from . import base
 
 #: the kernels a search with the compiled path calls first (their callees come with them)
-ENTRY_POINTS = ("refine", "polish", "support_values", "l2_values")
+ENTRY_POINTS = ("refine", "polish", "support_values")
 
 
 def uses_kernels(quality_name: str) -> bool:
@@ -58,7 +58,7 @@ def kernels_cached(module=None, names=ENTRY_POINTS) -> bool:
         # the worst-direction kernels call the conic solver, cached in its own module's folder;
         # the L1 bracket of three point contacts enumerates its facets on its own kernel, and the
         # L2 searches (g1, epsilon_l2) run on theirs
-        others = (conic_kernels.conic_solve, polygon_kernels.enumerate_facets, l2_kernels.l2_search, l2_kernels.l2_refine)
+        others = (conic_kernels.conic_solve, polygon_kernels.enumerate_facets, l2_kernels.l2_values, l2_kernels.l2_search, l2_kernels.l2_refine)
         if not all(_dispatcher_cached(dispatcher) for dispatcher in others):
             return False
     return all(_dispatcher_cached(getattr(module, name)) for name in names)

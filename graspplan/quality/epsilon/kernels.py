@@ -20,12 +20,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ...contact_models import L2_FRICTION, L2_FRICTIONLESS
 from ...solvers.conic_form import NONNEG, SOC, ZERO
 from ...solvers.conic_kernels import MAX_ITERATIONS, NUMERICAL, SOLVED, _dot, _lu, _lu_solve, _norm, conic_solve
 
 __all__ = ["ZERO", "NONNEG", "SOC", "SOLVED", "MAX_ITERATIONS", "NUMERICAL", "L1", "LINF", "raw_values", "support_value",
-           "support_values", "plane_start", "plane_step", "refine", "polish", "l2_values"]
+           "support_values", "plane_start", "plane_step", "refine", "polish"]
 
 L1, LINF = 1, 3  # budget codes (``Budget`` members in support_function.py)
 
@@ -506,47 +505,3 @@ def polish(a, M, rows, d, lam):
             return -4, d, h, out_lam, out_u
         return 1, new_d, closed, out_lam / total, out_u
     return -5, d, h, out_lam, out_u
-
-
-# -- the L2 support function for FPC and PCWF contacts ------------------------------------------
-#: model codes of l2_values, with their meaning, from the contact models (``l2_kernel_code``;
-#: a model without one, SFCE, projects in numpy)
-FPC_CODE, PCWF_CODE = L2_FRICTIONLESS, L2_FRICTION
-
-
-@numba.njit(cache=True, error_model="numpy")
-def l2_values(G, nu, mu, codes, offsets, D):
-    """``h(d) = |Proj_FC(G^T d)|`` for a batch (m, 6) of directions, FPC and PCWF contacts
-    (the closed forms of the models' ``project``, :func:`graspplan.cones.project`)."""
-    out = np.empty(D.shape[0])
-    n = G.shape[1]
-    c = np.empty(n)
-    for j in range(D.shape[0]):
-        for col in range(n):
-            total = 0.0
-            for r in range(6):
-                total += G[r, col] * D[j, r]
-            c[col] = total
-        square = 0.0
-        for i in range(len(codes)):
-            start = offsets[i]
-            if codes[i] == FPC_CODE:
-                value = max(c[start], 0.0)
-                square += value * value
-                continue
-            s = c[start] * nu[i, 0] + c[start + 1] * nu[i, 1] + c[start + 2] * nu[i, 2]
-            t = 0.0
-            for axis in range(3):
-                tangential = c[start + axis] - s * nu[i, axis]
-                t += tangential * tangential
-            t = np.sqrt(t)
-            m = mu[i]
-            if t <= m * s:  # inside the cone
-                square += s * s + t * t
-            elif m * t <= -s:  # in the polar cone: projects to 0
-                continue
-            else:  # onto the boundary ray (nu + mu e_t) / sqrt(1 + mu^2)
-                scale = (s + m * t) / (1.0 + m * m)
-                square += scale * scale * (1.0 + m * m)
-        out[j] = np.sqrt(square)
-    return out

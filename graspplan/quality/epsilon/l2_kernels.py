@@ -32,8 +32,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ...contact_models import L2_FRICTION, L2_FRICTIONLESS
 from ...solvers.conic_kernels import _lu, _lu_solve
-from .kernels import FPC_CODE
+
+#: model codes of the compiled projection, from the contact models (``l2_kernel_code``; a model
+#: without one, SFCE, projects in numpy)
+FPC_CODE, PCWF_CODE = L2_FRICTIONLESS, L2_FRICTION
 
 SOLVED, FAILED = 0, 2
 ARMIJO = 1e-4
@@ -44,9 +48,10 @@ SWITCH = 1e-6  # the tangent-plane steps end when one lowers h by this relative 
 
 
 @numba.njit(cache=True, error_model="numpy")
-def l2_state(G, nu, mu, codes, offsets, d, p, jacobian):
-    """``h(d)``, with ``p = Proj_FC(G^T d)`` (n,) and the projection's Jacobian (n, n), dense,
-    written into the arrays given."""
+def l2_state(G, nu, mu, codes, offsets, d, p, jacobian, with_jacobian=True):
+    """``h(d) = |Proj_FC(G^T d)|`` (the closed forms of the models' ``project``,
+    :func:`graspplan.cones.project`), with ``p = Proj_FC(G^T d)`` (n,) and (``with_jacobian``)
+    the projection's Jacobian (n, n), dense, written into the arrays given."""
     n = G.shape[1]
     c = np.zeros(n)
     for col in range(n):
@@ -54,14 +59,16 @@ def l2_state(G, nu, mu, codes, offsets, d, p, jacobian):
         for r in range(6):
             total += G[r, col] * d[r]
         c[col] = total
-    jacobian[:, :] = 0.0
+    if with_jacobian:
+        jacobian[:, :] = 0.0
     square = 0.0
     for i in range(len(codes)):
         start = offsets[i]
         if codes[i] == FPC_CODE:
             if c[start] > 0.0:
                 p[start] = c[start]
-                jacobian[start, start] = 1.0
+                if with_jacobian:
+                    jacobian[start, start] = 1.0
                 square += c[start] * c[start]
             else:
                 p[start] = 0.0
@@ -77,7 +84,8 @@ def l2_state(G, nu, mu, codes, offsets, d, p, jacobian):
         if t <= m * s:  # inside the cone
             for axis in range(3):
                 p[start + axis] = c[start + axis]
-                jacobian[start + axis, start + axis] = 1.0
+                if with_jacobian:
+                    jacobian[start + axis, start + axis] = 1.0
             square += s * s + t * t
         elif m * t <= -s:  # in the polar cone
             for axis in range(3):
@@ -90,6 +98,8 @@ def l2_state(G, nu, mu, codes, offsets, d, p, jacobian):
             for r in range(3):
                 u_r = nu[i, r] + m * e[r]
                 p[start + r] = alpha * u_r
+                if not with_jacobian:
+                    continue
                 for q in range(3):
                     u_q = nu[i, q] + m * e[q]
                     value = u_r * u_q / (1.0 + m * m) - tangential * (nu[i, r] * nu[i, q] + e[r] * e[q])
@@ -103,8 +113,18 @@ def l2_state(G, nu, mu, codes, offsets, d, p, jacobian):
 @numba.njit(cache=True, error_model="numpy")
 def l2_value(G, nu, mu, codes, offsets, d):
     """``h(d)`` alone."""
-    n = G.shape[1]
-    return l2_state(G, nu, mu, codes, offsets, d, np.zeros(n), np.zeros((n, n)))
+    return l2_state(G, nu, mu, codes, offsets, d, np.zeros(G.shape[1]), np.zeros((1, 1)), False)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def l2_values(G, nu, mu, codes, offsets, D):
+    """``h`` for a batch (m, 6) of directions (the support function's compiled L2 values)."""
+    out = np.empty(D.shape[0])
+    p = np.zeros(G.shape[1])
+    jacobian = np.zeros((1, 1))
+    for j in range(D.shape[0]):
+        out[j] = l2_state(G, nu, mu, codes, offsets, D[j], p, jacobian, False)
+    return out
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -147,10 +147,9 @@ class SupportFunction:
         D = np.atleast_2d(D)
         if self.budget is Budget.L2:
             if self._l2_codes is not None:
-                from . import kernels  # numba: only a compiled support function loads it
+                from . import l2_kernels  # numba: only a compiled support function loads it
 
-                nu, offsets = self._l2_frame
-                return kernels.l2_values(self.G, nu, self.contacts.mu, self._l2_codes, offsets, np.ascontiguousarray(D, dtype=float))
+                return l2_kernels.l2_values(*self.l2_kernel_arguments, np.ascontiguousarray(D, dtype=float))
             return np.linalg.norm(project(self.contacts, D @ self.G), axis=1)
         sigma = np.maximum(self.raw(D)[0], 0.0)
         return sigma.max(axis=1) if self.budget is Budget.L1 else sigma.sum(axis=1)
