@@ -72,7 +72,8 @@ def convergence_hint(reason: str, stationarity: float | None) -> dict:
     elif reason == "line_search_failed":
         verdict = "kink"
         reading = ("no step decreased the value though the gradient is not small: a kink of the quality "
-                   "function; the metrics and certificate hold for these contacts")
+                   "function, or (g1, g2, the epsilons) a last value too good, its worst direction one the "
+                   "flow's search missed; the metrics and certificate hold for these contacts")
     else:
         verdict = "still_moving"
         reading = "still improving: raise search.max_iterations for a better grasp; the metrics and certificate hold"
