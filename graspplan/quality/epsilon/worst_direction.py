@@ -23,8 +23,11 @@ Two implementations of the same iteration (``COMPILED`` chooses; the tests compa
   primal-dual interior-point method to a relative gap of ``COMPILED_GAP``) and, for L1, a
   Newton polish of the winner's optimality conditions, which gives r and x* to rounding; LINF
   ends with reference steps;
-* *reference* (L2 always, and wherever a compiled solve or the polish fails): numpy and one
-  Clarabel SOCP per step (:func:`refine_reference`).
+* *compiled L2* (FPC and PCWF contacts; :mod:`graspplan.quality.epsilon.l2_kernels`): the steps
+  by semismooth Newton on the closed-form h over the plane, and Newton's method on the sphere as
+  the polish;
+* *reference* (SFCE L2, and wherever a compiled solve or the polish fails): numpy and one
+  Clarabel SOCP per step (:func:`refine_reference`, :mod:`graspplan.quality.epsilon.tangent_plane`).
 """
 
 from __future__ import annotations
