@@ -53,12 +53,18 @@ class Bracket:
     rounds: int
 
 
+#: bracket()'s defaults: the relative width asked for (the loops stop at ``max(WIDTH, tolerance)``),
+#: and the nearest facets whose normals the support-point loop searches from per round
+TOLERANCE = 1e-6
+FACETS_PER_ROUND = 8
+
+
 def bracket(
     support: SupportFunction,
     worst: WorstDirection,
-    tolerance: float = 1e-6,
+    tolerance: float = TOLERANCE,
     max_rounds: int = 12,
-    facets_per_round: int = 8,
+    facets_per_round: int = FACETS_PER_ROUND,
     pyramid_edges: int = 32,
 ) -> Bracket:
     """Bracket r between the inradius of an inner polytope of points of K and ``h(d*)``.
@@ -459,15 +465,15 @@ def polytope_search(support: SupportFunction, worst: WorstDirection) -> WorstDir
     one); other budgets and models run ``RECHECK_ROUNDS`` rounds of the former support-point
     loop (:func:`_former_bracket`: each restarts the local search from its nearest facets'
     normals). The placed support points of :func:`_support_point_bracket` search more basins (on
-    Example 1 they find worst directions this recheck misses, and the flow would go on to g1
-    0.893549 in 78 iterations, 5.6 s of CPU instead of 0.7 s); the reported grasps' certification
-    runs them, so a value the flow got wrong is reported corrected, its own kept as
-    ``search.flow_value`` (docs/quality.md)."""
+    Example 1, before the compiled L2 search, they found worst directions this recheck missed, and
+    the flow went on to g1 0.893549 in 78 iterations, 5.6 s of CPU instead of 0.7 s); the reported
+    grasps' certification runs them, so a value the flow got wrong is reported corrected, its own
+    kept as ``search.flow_value`` (docs/quality.md)."""
     if worst.value > 0 and support.budget is Budget.L1 and all(m.behaviour.l1_pyramid for m in support.contacts.models):
         edges, levels = FOCUS_STAGES[0]
         hull = inscribed_polytope(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels, compiled=support.compiled)[2]
         return worst if hull is None else _search_from_facets(support, worst, hull)
-    return _former_bracket(support, worst, 1e-6, RECHECK_ROUNDS, 8).worst
+    return _former_bracket(support, worst, TOLERANCE, RECHECK_ROUNDS, FACETS_PER_ROUND).worst
 
 
 RECHECK_ROUNDS = 2
