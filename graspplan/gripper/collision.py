@@ -17,11 +17,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..fixture.access import LazyMesh
+
 #: a distance standing for "crosses the object" (FCL reports -1 for intersecting pairs)
 INSIDE = -np.inf
 
 
-class ObjectCollider:
+class ObjectCollider(LazyMesh):
     """The object's triangle mesh as FCL sees it.
 
     Parameters
@@ -32,26 +34,11 @@ class ObjectCollider:
         How far the true surface may lie outside the triangles (subtracted from distances).
     """
 
+    cached = ("_mesh", "_bvh")  # FCL objects do not pickle either: rebuilt in each worker process
+
     def __init__(self, vertices, faces, deviation: float = 0.0):
-        self.vertices = np.asarray(vertices, dtype=float)
-        self.faces = np.asarray(faces, dtype=np.int64)
+        super().__init__(vertices, faces)
         self.deviation = float(deviation)
-        self._mesh = None
-        self._bvh = None
-
-    def __getstate__(self):  # FCL objects do not pickle: rebuilt in each worker process
-        state = dict(self.__dict__)
-        state["_mesh"] = None
-        state["_bvh"] = None
-        return state
-
-    @property
-    def mesh(self):
-        if self._mesh is None:
-            import trimesh
-
-            self._mesh = trimesh.Trimesh(self.vertices, self.faces, process=False)
-        return self._mesh
 
     @property
     def bvh(self):
