@@ -12,9 +12,7 @@ C loader.
 from __future__ import annotations
 
 import argparse
-import statistics
 import tempfile
-import time
 from pathlib import Path
 
 import yaml
@@ -22,6 +20,7 @@ from typer.testing import CliRunner
 
 from graspplan import job_yaml, limits
 from graspplan.cli.main import app
+from timing import median_times
 
 GOOD = {
     "name": "large",
@@ -36,16 +35,6 @@ def large_job() -> str:
     text = yaml.safe_dump(GOOD) + "# " + "x" * (limits.MAX_JOB_BYTES - len(points) - 400) + "\nextra: [" + points + "]\n"
     assert len(text) < limits.MAX_JOB_BYTES
     return text
-
-
-def timed(function, repeat: int):
-    walls, cpus = [], []
-    for _ in range(repeat):
-        wall, cpu = time.perf_counter(), time.process_time()
-        function()
-        walls.append(time.perf_counter() - wall)
-        cpus.append(time.process_time() - cpu)
-    return statistics.median(walls), statistics.median(cpus)
 
 
 def main() -> None:
@@ -65,7 +54,7 @@ def main() -> None:
         print(f"job of {len(text):,} bytes, {limits.MAX_LIST:,} list entries; C loader available: {job_yaml.FAST}")
         print("| what | wall s | cpu s |\n|---|---|---|")
         for name, function in rows:
-            wall, cpu = timed(function, repeat)
+            wall, cpu = median_times(function, repeat)
             print(f"| {name} | {wall:.3f} | {cpu:.3f} |")
 
 

@@ -14,8 +14,6 @@ g3's flow, one start). Target (issue 3): Example 3 under 2 s.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +24,7 @@ from graspplan.contacts import ContactSet
 from graspplan.optimize import run_job
 from graspplan.quality.margin import solve_margin
 from graspplan.spec import load_job
+from timing import median_times
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,16 +40,6 @@ def _force_closure_set(rng, k, model="pcwf"):
         contacts = ContactSet.uniform(points, normals, model, 0.5, 0.2, 2.0)
         if solve_margin(contacts).value > 1e-2:
             return contacts
-
-
-def _median(function, repeat):
-    walls, cpus = [], []
-    for _ in range(repeat):
-        wall, cpu = time.perf_counter(), time.process_time()
-        function()
-        walls.append(time.perf_counter() - wall)
-        cpus.append(time.process_time() - cpu)
-    return statistics.median(walls), statistics.median(cpus)
 
 
 def main(argv=None):
@@ -70,15 +59,15 @@ def main(argv=None):
             contacts = _force_closure_set(rng, k, model)
             cells = []
             for function in functions.values():
-                wall, cpu = _median(lambda: function.evaluate(contacts), args.repeat)
+                wall, cpu = median_times(lambda: function.evaluate(contacts), args.repeat)
                 cells.append(f"{wall * 1e3:>20.3f} / {cpu * 1e3:>7.3f}")
-            wall, cpu = _median(lambda: certify(contacts), args.repeat)
+            wall, cpu = median_times(lambda: certify(contacts), args.repeat)
             cells.append(f"{wall * 1e3:>20.3f} / {cpu * 1e3:>7.3f}")
             print(f"{model:<6}{k:>3}" + "".join(cells))
     config = ROOT / "configs" / "example3_min_analytic_center.yaml"
     job = load_job(config)
     run_job(job, str(config), config.parent)  # warm-up (imports, caches)
-    wall, cpu = _median(lambda: run_job(job, str(config), config.parent), 3)
+    wall, cpu = median_times(lambda: run_job(job, str(config), config.parent), 3)
     document = run_job(job, str(config), config.parent).document
     grasp = document["grasps"][0]
     print(
