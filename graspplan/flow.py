@@ -265,7 +265,7 @@ def _line_search(problem, sample, gradient, loss: float, gnorm2: float, largest:
 #: direction is a local minimum only, and the trials' searches, warm-started from the flow's
 #: memory, found a lower one (the current value is too good; the finishing recheck of a chosen
 #: start, :func:`graspplan.multistart.rechecked`, evaluates it again and flows on). Before this
-#: test such a search halved the step down to rounding, about 20 more evaluations each, for the
+#: test such a search halved the step down to rounding, about 30 more evaluations each, for the
 #: same end (benchmarks/bench_speed.py, docs/speed.md).
 GAP_TRIALS = 4
 GAP_MOVE = 1e-3
