@@ -86,21 +86,17 @@ class SupportFunction:
                 self.a[i] = block @ normal_parts[position]
                 self.M[i, : B.shape[1]] = B[position] @ block.T
         self.cache = {}  # solver templates keyed by purpose (see tangent_plane.tangent_plane_step)
-        # the compiled L2 values apply where every model has a kernel code (SFCE projections: numpy)
+        # the compiled L2 kernels apply where every model has a kernel code (SFCE projections:
+        # numpy); l2_kernel_arguments is their leading arguments ``(G, nu, mu, codes, offsets)``
+        # (inward normals), or None where they do not apply (another budget, not compiled, SFCE)
         self._l2_codes = None
+        self.l2_kernel_arguments = None
         codes = [model.behaviour.l2_kernel_code for model in contacts.models] if self.compiled and self.budget is Budget.L2 else [None]
         if all(code is not None for code in codes):
             self._l2_codes = np.array(codes, dtype=np.int64)
-            self._l2_frame = (np.ascontiguousarray(nu), np.asarray(offsets, dtype=np.int64))  # inward normals, offsets
-
-    @property
-    def l2_kernel_arguments(self):
-        """``(G, nu, mu, codes, offsets)`` of the compiled L2 kernels, or None where they do not
-        apply (another budget, not compiled, or an SFCE contact)."""
-        if self._l2_codes is None:
-            return None
-        nu, offsets = self._l2_frame
-        return self.G, nu, np.asarray(self.contacts.mu, dtype=float), self._l2_codes, offsets
+            self.l2_kernel_arguments = (
+                self.G, np.ascontiguousarray(nu), np.asarray(contacts.mu, dtype=float), self._l2_codes, np.asarray(offsets, dtype=np.int64)
+            )
 
     # -- per-contact slice supports ------------------------------------------------------------
     def raw(self, D: np.ndarray):

@@ -251,13 +251,20 @@ COMPILED_GAP = 1e-6
 COMPILED = True
 
 
-def _compiled(support: SupportFunction) -> bool:
-    """Whether this support function's search runs compiled (``COMPILED`` and the support
-    function's own ``compiled``): L1 and LINF, and L2 where every contact's projection has a
-    closed form (FPC, PCWF: :mod:`graspplan.quality.epsilon.l2_kernels`)."""
+def _compiled_path(support: SupportFunction):
+    """``(refine, polish)`` of this support function's compiled search, or None where it runs on
+    the reference path (``COMPILED`` off, the support function's own ``compiled`` off, or L2 with a
+    contact whose projection has no closed form, SFCE). L1 and LINF: :func:`_refine_compiled`
+    and :func:`_newton_polish` (which declines LINF: reference steps finish it); L2:
+    :func:`_refine_l2` and :func:`_l2_newton` (:mod:`graspplan.quality.epsilon.l2_kernels`).
+    ``polish(support, value, direction, force, steps)`` returns None where it fails."""
     if not (COMPILED and support.compiled):
-        return False
-    return support.budget is not Budget.L2 or support.l2_kernel_arguments is not None
+        return None
+    if support.budget is not Budget.L2:
+        return _refine_compiled, _newton_polish
+    if support.l2_kernel_arguments is None:
+        return None
+    return _refine_l2, _l2_newton
 
 
 def _refine_l2(support: SupportFunction, d0: np.ndarray, max_steps: int):
@@ -322,13 +329,12 @@ def _newton_polish(support: SupportFunction, value, direction, force, steps):
 
 
 def _polished(support: SupportFunction, value, direction, force, steps):
-    """The Newton polish (L1: on the active structure; L2: on the sphere), or (LINF, or a
-    polish that fails) reference steps from the refined direction, for the exact value and
-    force."""
+    """The compiled path's Newton polish (L1: on the active structure; L2: on the sphere), or
+    (LINF, or a polish that fails) reference steps from the refined direction, for the exact
+    value and force."""
     if value <= 0:
         return value, direction, force, steps
-    newton = _l2_newton if support.budget is Budget.L2 else _newton_polish
-    polished = newton(support, value, direction, force, steps)
+    polished = _compiled_path(support)[1](support, value, direction, force, steps)
     if polished is not None:
         return polished
     h, d, x, more = refine_reference(support, direction)
@@ -347,16 +353,16 @@ def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, polish
     -------
     value, direction, force, steps
     """
-    if _compiled(support):
-        compiled = _refine_l2 if support.budget is Budget.L2 else _refine_compiled
-        result = compiled(support, d0, max_steps)
+    path = _compiled_path(support)
+    if path is not None:
+        result = path[0](support, d0, max_steps)
         if result is not None:
             return _polished(support, *result) if polish else result
     return refine_reference(support, d0, max_steps=max_steps)
 
 
 def _values(support: SupportFunction, directions: np.ndarray) -> np.ndarray:
-    if _compiled(support) and support.budget is not Budget.L2:  # (L2: its own compiled values)
+    if support.budget is not Budget.L2 and _compiled_path(support) is not None:  # (L2: support.values is compiled)
         from . import kernels
 
         return kernels.support_values(support.a, support.M, np.ascontiguousarray(directions), kernel_data(support).budget)
@@ -428,7 +434,7 @@ def worst_direction(
                 chosen.append(index)
                 rows.append(row)
                 picked += 1
-    if _compiled(support):
+    if _compiled_path(support) is not None:
         best, total = _race(support, [seeds[index] for index in chosen], trial_steps, finalists)
         best = _polished(support, *best[:3], total)
         total = best[3]
