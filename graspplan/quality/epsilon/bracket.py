@@ -26,7 +26,7 @@ from ...vectors import tangent_bases
 from .inscribed import inradius, inscribed_polytope
 from .polygon_hull import Facets
 from .support_function import Budget, SupportFunction
-from .worst_direction import WorstDirection, refine, seed_directions
+from .worst_direction import _DISTINCT, WorstDirection, refine, seed_directions
 
 
 @dataclass(frozen=True)
@@ -229,7 +229,7 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
     for index in np.argsort(values, kind="stable"):
         if values[index] > upper * PROBE_RISE or len(chosen) >= PROBE_SEEDS:
             break
-        if far[index] @ worst.direction < np.cos(0.3) and all(far[index] @ far[j] < np.cos(0.3) for j in chosen):
+        if far[index] @ worst.direction < _DISTINCT and all(far[index] @ far[j] < _DISTINCT for j in chosen):
             chosen.append(index)
     for index in chosen:
         value, direction, force, steps = refine(support, far[index])

@@ -35,7 +35,7 @@ RECHECK = 12  # seeds raced by the search that checks a flow's end (and apex see
 MEMORY = 3  # worst directions remembered along a flow, each raced at every evaluation
 RECHECK_FINALISTS = 4
 NOT_CLOSED = "not force closure: a wrench direction the grasp cannot resist exists"
-METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (compiled interior point, L1 Newton polish; Clarabel for L2)"
+METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (compiled: interior point and L1 Newton polish, L2 semismooth Newton and Newton on the sphere for FPC/PCWF; Clarabel for SFCE L2)"
 BOUNDS_METHOD = "lower: inradius of the convex hull of points of K (inscribed polygons focused at the worst force for l1 PCWF/FPC, else support points placed near the worst direction; Qhull); upper: h(d*)"
 
 
