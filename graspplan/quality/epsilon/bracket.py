@@ -246,8 +246,7 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
             if rounds == 1:  # (nearly coplanar points, as soft fingers' L1 bodies give): the former loop
                 return _former_bracket(support, worst, tolerance, max_rounds, facets_per_round)
             break
-        scale = float(np.max(np.linalg.norm(points, axis=1)))
-        lower = max(lower, radius - ROUNDING * scale)
+        lower = max(lower, _certified(radius, points))
         if upper - lower <= goal * upper or len(points) >= MAX_POINTS:
             break
         # the normals of the facets below the target are where the tests were too sparse: they
@@ -298,8 +297,7 @@ def _former_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> 
         radius, hull = inradius(points)
         if hull is None:
             break
-        scale = float(np.max(np.linalg.norm(points, axis=1)))
-        lower = max(lower, radius - ROUNDING * scale)
+        lower = max(lower, _certified(radius, points))
         if upper - lower <= tolerance * upper or len(points) >= max_points:
             break
         distances = -hull.equations[:, -1]
@@ -330,6 +328,12 @@ WIDTH = 1e-3
 #: the margin subtracted from an inscribed polytope's inradius, relative to its largest point
 #: (Qhull's or the enumeration's rounding of the facet equations)
 ROUNDING = 1e-12
+
+
+def _certified(radius: float, points: np.ndarray) -> float:
+    """The certified lower end from an inner polytope's inradius: less ``ROUNDING`` times its
+    largest point's norm."""
+    return radius - ROUNDING * float(np.max(np.linalg.norm(points, axis=1)))
 
 
 def _tangential_forces(support: SupportFunction, force: np.ndarray) -> np.ndarray:
@@ -426,9 +430,9 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
         wrenches, radius, hull = inscribed_polytope(
             support.contacts, edges, focus=focus, levels=max(levels, 1), compiled=support.compiled, extra=extra
         )
-        scale = float(np.max(np.linalg.norm(wrenches, axis=1)))
-        if radius - ROUNDING * scale > lower:
-            lower, points = radius - ROUNDING * scale, len(wrenches)
+        certified = _certified(radius, wrenches)
+        if certified > lower:
+            lower, points = certified, len(wrenches)
         if upper - lower <= target * upper or last:
             break
         if hull is None:  # neither the enumeration nor Qhull built this polytope: the last resort
