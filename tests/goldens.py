@@ -31,6 +31,7 @@ READING = {"stationarity"}
 READING_RTOL = 0.5
 VALUE_RTOL = 1e-6  # quality.value: what the search optimises (second order at an optimum)
 OTHER_RTOL = 1e-5  # every other number of the search (iterates, histories, stats)
+WIDE = 1e-2  # the most a golden focused L1 bracket wider than WIDTH loosens its own comparison
 #: the numbers a grasp's contacts determine (``metrics``, ``bounds``, ``certificate``): first order in
 #: where the flow stopped, which may move by GEOMETRY_RTOL, times a metric's sensitivity (up to
 #: about 100 for the small simplified values at a g1 optimum). The metric code itself is held to
@@ -69,13 +70,19 @@ def metric_differences(config: Path, golden_path: Path) -> list:
                 # end within that width. A support-point bracketed metric's value is its bracket's
                 # upper end, h at the lowest worst direction the probes found: where a dozen minima
                 # lie within 0.7 % (Example 1's grasp), which one they find moves the same way.
-                # Those are held to WIDTH; the focused L1 values (h at the search's d*) to OTHER_RTOL
+                # Those are held to WIDTH; a focused L1 bracket that stayed wider than WIDTH to its
+                # own relative width, at most WIDE (Example 5's symmetric grasps, 2e-3 to 5e-3 after
+                # every stage: which stage's polytope gives the lower end, and whether Qhull builds
+                # it, changes with the 12th digit of the contacts); the focused L1 values (h at the
+                # search's d*) to OTHER_RTOL
                 mine, theirs = dict(mine), dict(theirs)
                 models = {contact.get("model") for contact in e.get("contacts", [])}
                 bracketed = e.get("bounds") or {}
                 loose = [n for n in theirs if n in bracketed and (section == "bounds" or _support_point_bracket(n, models))]
                 for name in loose:
-                    found += _compare(mine.pop(name, None), theirs.pop(name), f".grasps[{g}].{section}.{name}", size, WIDTH)
+                    own = 0.0 if _support_point_bracket(name, models) else min(WIDE, _relative_width(bracketed.get(name)))
+                    tolerance = max(WIDTH, own)
+                    found += _compare(mine.pop(name, None), theirs.pop(name), f".grasps[{g}].{section}.{name}", size, tolerance)
             found += _compare(mine, theirs, f".grasps[{g}].{section}", size, OTHER_RTOL)
     if len(actual["grasps"]) != len(expected["grasps"]):
         found.append(f".grasps: {len(actual['grasps'])} evaluated, golden {len(expected['grasps'])}")
@@ -86,6 +93,15 @@ def _support_point_bracket(name: str, models: set) -> bool:
     """Whether the bracket of metric ``name`` comes from the support-point placement (every budget
     but L1 with only FPC / PCWF contacts, whose focused polygons move smoothly with the contacts)."""
     return name not in ("epsilon_l1", "max_normal_force") or not models <= {"fpc", "pcwf"}
+
+
+def _relative_width(interval) -> float:
+    """``(upper - lower) / upper`` of a golden bracket ``[lower, upper]`` (0 where it is not two
+    positive finite numbers: an unbounded upper end, a fallback)."""
+    if not isinstance(interval, list) or len(interval) != 2 or not all(isinstance(v, (int, float)) for v in interval):
+        return 0.0
+    lower, upper = interval
+    return (upper - lower) / upper if math.isfinite(upper) and upper > 0 and math.isfinite(lower) else 0.0
 
 
 def _fell_back(interval, name: str) -> bool:

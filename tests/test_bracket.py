@@ -229,3 +229,87 @@ def test_verify_rechecks_the_l2_brackets_and_catches_a_tampered_one(tmp_path):
         tampered["grasps"][0]["bounds"][name] = value
         report = verify_result(tampered)
         assert not report.ok and name in report.failure
+
+
+def _benchmark_grasp(seed: int, count: int, mu: float, index: int):
+    """The ``index``-th (1-based) grasp for ``count`` contacts and friction ``mu`` that
+    ``benchmarks/bench_bracket.py``'s sampler (random PCWF contacts on the ellipsoid (1, 1.5, 2)
+    whose worst value is above 0.02) draws from ``seed`` in the order of the Qhull refinement
+    comparison in docs/speed.md: 4, 5 and 7 contacts, mu 0.3, 0.6 and 1.0, eight grasps each,
+    from one generator."""
+    from graspplan.contacts import ContactSet
+    from graspplan.surfaces import Ellipsoid
+
+    rng = np.random.default_rng(seed)
+    surface = Ellipsoid([1.0, 1.5, 2.0])
+    for k in (4, 5, 7):
+        for friction in (0.3, 0.6, 1.0):
+            found = 0
+            while found < 8:
+                sample = surface.random(rng, k)
+                contacts = ContactSet.uniform(sample.points, sample.normals, "pcwf", mu=friction, torsion_mu=0.3, torque_scale=1.5)
+                support = SupportFunction(contacts, "l1")
+                worst = wd.worst_direction(support)
+                if worst.value <= 0.02:
+                    continue
+                found += 1
+                if (k, friction, found) == (count, mu, index):
+                    return support, worst
+    raise AssertionError("no such grasp")
+
+
+def test_a_qhull_refinement_refines_a_centre_it_refined_before():
+    """Four contacts (Qhull's polytope): the first refinement's angles, given back as known, stop
+    a second refinement at the same facets from adding anything when whole centres are skipped
+    (the stall that sent the bracket to its 32-edge last resort), while ``each`` adds the finer
+    level, angle by angle, none within half the finest step of a known one."""
+    from graspplan.quality.epsilon.inscribed import inscribed_polytope
+
+    support, worst = _benchmark_grasp(11, 4, 0.6, 4)
+    edges, levels = bracket_module.FOCUS_STAGES[0]
+    focus = bracket_module._tangential_forces(support, worst.force)
+    hull = inscribed_polytope(support.contacts, edges, focus=focus, levels=levels)[2]
+    below = worst.value * (1 - WIDTH)
+    first = bracket_module._facet_angles(support, hull, below, edges, (6, 1), each=True)
+    assert sum(len(angles) for angles in first) > 0
+    assert sum(len(angles) for angles in bracket_module._facet_angles(support, hull, below, edges, (6, 1), known=first)) == 0
+    finer = bracket_module._facet_angles(support, hull, below, edges, (6, 2), known=first, each=True)
+    assert sum(len(angles) for angles in finer) > 0
+    half_step = 0.5 * (np.pi / edges) / 4
+    for old, new in zip(first, finer):
+        for angle in new:
+            assert np.all(np.abs(np.angle(np.exp(1j * (old - angle)))) >= half_step)
+
+
+def test_a_four_contact_bracket_the_stalled_refinements_left_wide_meets_the_width():
+    """The grasp where the former Qhull refinements stalled (1.3e-3 wide after the 32-edge last
+    resort, 0.44 s): the finer levels close it below WIDTH without the last resort, still a lower
+    bound (the dense-sphere minimum above it)."""
+    support, worst = _benchmark_grasp(11, 4, 0.6, 4)
+    interval = bracket(support, worst)
+    assert interval.upper - interval.lower <= WIDTH * interval.upper
+    assert interval.rounds <= 1 + bracket_module.QHULL_REFINEMENTS
+    assert 0 < interval.lower <= _dense_sphere_minimum(support) * (1 + 1e-12)
+
+
+def test_qhull_retries_with_a_searched_initial_simplex_where_its_defaults_fail():
+    """Seven contacts whose first focused polytope (63 points) makes Qhull's defaults fail with a
+    topology error: the retry (``RETRY_OPTIONS``) builds the hull, its inradius below the exact
+    epsilon, and the bracket stays within WIDTH from its first stage (it ran the 224-point last
+    resort before: 1.5 s, 4.5e-3 wide)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    from graspplan.quality.epsilon import inscribed
+
+    support, worst = _benchmark_grasp(31, 7, 0.6, 8)
+    edges, levels = bracket_module.FOCUS_STAGES[0]
+    points = pyramid_wrenches(support.contacts, edges, focus=bracket_module._tangential_forces(support, worst.force), levels=levels)
+    with pytest.raises(QhullError):
+        ConvexHull(points)
+    radius, hull = inscribed.inradius(points)
+    assert hull is not None
+    assert np.all(points @ hull.equations[:, :-1].T + hull.equations[:, -1] <= 1e-12)
+    assert 0 < radius <= worst.value
+    interval = bracket(support, worst)
+    assert interval.upper - interval.lower <= WIDTH * interval.upper
+    assert interval.points < 100

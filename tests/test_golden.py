@@ -35,7 +35,9 @@ def test_golden_metrics_are_those_of_its_contacts(name):
 def test_the_metric_comparison_catches_a_change_in_the_fifth_digit_and_a_bracket_beyond_its_width(tmp_path):
     golden = _golden("example5_symmetric")
     golden["grasps"][0]["metrics"]["fc_margin"] *= 1 + 1e-4
-    golden["grasps"][1]["bounds"]["epsilon_l1"][0] *= 1 - 3e-3  # brackets are held to their width, 1e-3
+    # brackets are held to WIDTH (1e-3), or to their own width where they stayed wider (this one's
+    # is 1.8e-3), at most WIDE (1e-2)
+    golden["grasps"][1]["bounds"]["epsilon_l1"][0] *= 1 - 2e-2
     changed = tmp_path / "example5_symmetric.json"
     changed.write_text(json.dumps(golden))
     found = metric_differences(ROOT / GOLDEN_CONFIGS["example5_symmetric"], changed)

@@ -322,8 +322,13 @@ FOCUS_STAGES = ((5, 3), (8, 4))
 REFINEMENTS = 4
 FACET_FOCUS = (4, 2)  # nearest-facet normals refocused on per refinement, focus levels around each
 #: the same for a polytope that Qhull builds (4 or more contacts): Qhull's cost grows steeply with
-#: the points, so a refinement adds fewer, to the first stage's polygons
-QHULL_REFINEMENTS, QHULL_FACET_FOCUS = 2, (2, 1)
+#: the points (93 % of a 5- or 7-contact bracket), so a refinement adds angles to the first stage's
+#: polygons at the ``QHULL_FACET_FOCUS[0]`` nearest facets, one level finer each time
+#: (``QHULL_FACET_FOCUS[1] + j - 1`` levels at the j-th), an angle at a time, so a centre refined
+#: before gets the finer levels it lacks (with whole centres skipped, as the enumerated path does, a
+#: second refinement at the same facets added nothing and the 32-edge last resort ran: 0.4-1.5 s,
+#: and still wider than WIDTH on some grasps)
+QHULL_REFINEMENTS, QHULL_FACET_FOCUS = 4, (6, 1)
 WIDTH = 1e-3
 #: the margin subtracted from an inscribed polytope's inradius, relative to its largest point
 #: (Qhull's or the enumeration's rounding of the facet equations)
@@ -362,14 +367,16 @@ def _nearest_normals(hull, count: int, below: float = np.inf) -> list:
     return chosen
 
 
-def _facet_angles(support: SupportFunction, hull, below: float, edges: int, focus=FACET_FOCUS, known=None) -> list:
+def _facet_angles(support: SupportFunction, hull, below: float, edges: int, focus=FACET_FOCUS, known=None, each: bool = False) -> list:
     """Per contact, new edge angles (in the frames of :func:`tangent_bases`) where the ``focus[0]``
     polytope facets nearest the origin (nearer than ``below``) can touch its polygon: the angle of
     its slice's maximiser at the facet's normal n, with ``focus[1]`` levels of edges
     ``+- (pi / edges) 2^-j`` around it. Only contacts whose slice reaches the facet's hyperplane
     (``raw_i(n)`` at least the facet's distance: no vertex of a polygon lies beyond its slice's
-    support) are refined, and an angle within half the finest step of one in ``known`` (per
-    contact) or already added is left out."""
+    support) are refined, and a centre within half the finest step of an angle in ``known`` (per
+    contact) or already added is left out with its levels; with ``each``, every angle of the
+    centre and its levels is tested so, one at a time (a centre refined before gets its finer
+    levels)."""
     contacts = support.contacts
     nu = -contacts.normals
     bases = tangent_bases(nu)
@@ -384,10 +391,12 @@ def _facet_angles(support: SupportFunction, hull, below: float, edges: int, focu
             if raw[i] < distance or not np.linalg.norm(along) > 0:
                 continue
             centre = float(np.arctan2(along[1], along[0]))
-            taken = np.array(out[i] + added[i])
-            if len(taken) and np.min(np.abs(np.angle(np.exp(1j * (taken - centre))))) < 0.5 * steps[-1]:
-                continue
-            added[i].extend([centre, *(centre + steps), *(centre - steps)])
+            candidates = [centre, *(centre + steps), *(centre - steps)]
+            for angle in candidates if each else [centre]:
+                taken = np.array(out[i] + added[i])
+                if len(taken) and np.min(np.abs(np.angle(np.exp(1j * (taken - angle))))) < 0.5 * steps[-1]:
+                    continue
+                added[i].extend([angle] if each else candidates)
     return [np.array(angles, dtype=float) for angles in added]
 
 
@@ -457,7 +466,8 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             more = _facet_angles(support, hull, below, fine_edges, known=extra)
             edges, levels = fine_edges, fine_levels
         else:
-            more = _facet_angles(support, hull, below, edges, QHULL_FACET_FOCUS, known=extra)
+            focus_levels = (QHULL_FACET_FOCUS[0], QHULL_FACET_FOCUS[1] + refined - 1)
+            more = _facet_angles(support, hull, below, edges, focus_levels, known=extra, each=True)
         extra = [np.concatenate([old, new]) for old, new in zip(extra, more)]
     return Bracket(min(lower, upper), upper, worst, points, rounds)
 

@@ -13,13 +13,21 @@ from ...vectors import tangent_bases
 from .polygon_hull import polygon_facets
 
 
+#: Qhull's options for a second try where its defaults fail: ``Qs`` searches all points for the
+#: initial simplex (on a 7-contact focused polytope of 63 points the default one led to a
+#: topology error, ``qh_check_dupridge``, and the bracket to its 224-point last resort: 1.5 s)
+RETRY_OPTIONS = "Qx Qs"
+
+
 def _hull(points: np.ndarray):
     from scipy.spatial import ConvexHull, QhullError
 
-    try:
-        return ConvexHull(points)
-    except (QhullError, ValueError):
-        return None
+    for options in (None, RETRY_OPTIONS):
+        try:
+            return ConvexHull(points, qhull_options=options)
+        except (QhullError, ValueError):
+            continue
+    return None
 
 
 def inradius(points: np.ndarray):
