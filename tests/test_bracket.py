@@ -270,10 +270,11 @@ def test_a_qhull_refinement_refines_a_centre_it_refined_before():
     focus = bracket_module._tangential_forces(support, worst.force)
     hull = inscribed_polytope(support.contacts, edges, focus=focus, levels=levels)[2]
     below = worst.value * (1 - WIDTH)
-    first = bracket_module._facet_angles(support, hull, below, edges, (6, 1), each=True)
+    nearest = bracket_module.QHULL_FACET_FOCUS[0]
+    first = bracket_module._facet_angles(support, hull, below, edges, (nearest, 1), each=True)
     assert sum(len(angles) for angles in first) > 0
-    assert sum(len(angles) for angles in bracket_module._facet_angles(support, hull, below, edges, (6, 1), known=first)) == 0
-    finer = bracket_module._facet_angles(support, hull, below, edges, (6, 2), known=first, each=True)
+    assert sum(len(angles) for angles in bracket_module._facet_angles(support, hull, below, edges, (nearest, 1), known=first)) == 0
+    finer = bracket_module._facet_angles(support, hull, below, edges, (nearest, 2), known=first, each=True)
     assert sum(len(angles) for angles in finer) > 0
     half_step = 0.5 * (np.pi / edges) / 4
     for old, new in zip(first, finer):

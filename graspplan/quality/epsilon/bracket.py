@@ -328,7 +328,7 @@ FACET_FOCUS = (4, 2)  # nearest-facet normals refocused on per refinement, focus
 #: before gets the finer levels it lacks (with whole centres skipped, as the enumerated path does, a
 #: second refinement at the same facets added nothing and the 32-edge last resort ran: 0.4-1.5 s,
 #: and still wider than WIDTH on some grasps)
-QHULL_REFINEMENTS, QHULL_FACET_FOCUS = 4, (6, 1)
+QHULL_REFINEMENTS, QHULL_FACET_FOCUS = 4, (2, 1)
 WIDTH = 1e-3
 #: the margin subtracted from an inscribed polytope's inradius, relative to its largest point
 #: (Qhull's or the enumeration's rounding of the facet equations)
