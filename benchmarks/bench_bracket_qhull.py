@@ -81,11 +81,9 @@ def main(argv=None) -> None:
     import numpy as np
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from bench_speed import baseline_tree
+    from bench_speed import trees_under_test
 
-    trees = {"this": ROOT}
-    if args.baseline != "none":
-        trees["baseline"] = baseline_tree(args.baseline)
+    trees = trees_under_test(args.baseline)
     load = os.getloadavg()
     gathered = {name: {count: {"times": [], "widths": []} for count in COUNTS} for name in trees}
     for seed in args.seeds:

@@ -98,11 +98,9 @@ def main(argv=None) -> None:
         print(json.dumps(_probe(*args.probe)))
         return
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from bench_speed import baseline_tree
+    from bench_speed import trees_under_test
 
-    trees = {"this": ROOT}
-    if args.baseline != "none":
-        trees["baseline"] = baseline_tree(args.baseline)
+    trees = trees_under_test(args.baseline)
     load = " / ".join(f"{v:.1f}" for v in os.getloadavg())
     for tree in trees.values():  # numba's cache of each tree filled outside the timings
         for config in CONFIGS:

@@ -59,6 +59,15 @@ def baseline_tree(ref: str) -> Path:
     return tree
 
 
+def trees_under_test(ref: str) -> dict:
+    """``{"this": this checkout}``, and ``"baseline"``: :func:`baseline_tree` of ``ref`` unless
+    it is ``none`` (the trees a side-by-side benchmark runs)."""
+    trees = {"this": ROOT}
+    if ref != "none":
+        trees["baseline"] = baseline_tree(ref)
+    return trees
+
+
 def probe(tree: Path, *args) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
     done = subprocess.run([sys.executable, str(PROBE), *map(str, args)], env=env, capture_output=True, text=True, cwd=tree)
@@ -133,9 +142,7 @@ def main(argv=None) -> None:
     parser.add_argument("--jobs-on", choices=("both", "this", "none"), default="both",
                         help="run the jobs (not the mesh set-up stages) on both trees, this checkout only, or none")
     args = parser.parse_args(argv)
-    trees = {"this": ROOT}
-    if args.baseline != "none":
-        trees["baseline"] = baseline_tree(args.baseline)
+    trees = trees_under_test(args.baseline)
     began = time.perf_counter()
     out = [f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
            f"load average at the start {load()} (1 / 5 / 15 min). Fastest of {args.repeat} alternating runs per tree; "
