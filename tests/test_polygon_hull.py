@@ -37,27 +37,36 @@ def test_every_qhull_facet_is_enumerated_and_the_inradius_agrees(seed, edges, fo
     _assert_same_facets(points, facets, hull)
 
 
+def _gaps(mine: np.ndarray, theirs: np.ndarray) -> np.ndarray:
+    """Each row of ``mine``'s distance to the nearest row of ``theirs`` (a k-d tree: large
+    polytopes have tens of thousands of facets)."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(theirs).query(mine)[0]
+
+
 def _assert_same_facets(points, facets, hull):
     """Each of Qhull's facet hyperplanes is one of the enumerated ones, and every enumerated one
     has all points on its inner side."""
-    gaps = np.min(np.linalg.norm(hull.equations[:, None, :] - facets.equations[None, :, :], axis=2), axis=1)
-    assert gaps.max() < 1e-9
+    assert _gaps(hull.equations, facets.equations).max() < 1e-9
     assert np.max(points @ facets.equations[:, :6].T + facets.equations[:, 6]) < 1e-12
 
 
 @pytest.mark.parametrize("compiled", [False, True], ids=["numpy", "compiled"])
 @pytest.mark.parametrize("spread", [0.8, 2.2])
-def test_outside_force_closure_the_radius_is_zero_and_the_facets_are_qhulls(spread, compiled):
+@pytest.mark.parametrize("edges", [8, 24])
+def test_outside_force_closure_the_radius_is_zero_and_the_facets_are_qhulls(spread, edges, compiled):
     """Three contacts on one side of a sphere's equator (0.8 rad: the origin outside the polytope;
     2.2 rad: on its boundary, a facet holding two whole polygons through the origin): radius 0, as
-    Qhull's, and the same facets (the bracket's search starts from them)."""
+    Qhull's, and the same facets (the bracket's search starts from them); 24 edges a polygon (72
+    vertices) for the compiled kernel's climb to the extremes (``CLIMB_FROM``)."""
     angles = np.array([0.0, spread / 2, spread])
     points = np.stack([np.cos(angles), np.sin(angles), 0.1 * np.arange(3)], axis=1)
     normals = points / np.linalg.norm(points, axis=1)[:, None]
     contacts = ContactSet.uniform(points, normals, "pcwf", mu=0.5)
-    points, radius, facets = inscribed_polytope(contacts, 8, compiled=compiled)
+    points, radius, facets = inscribed_polytope(contacts, edges, compiled=compiled)
     assert type(facets).__name__ == "Facets"
-    reference, hull = _qhull(contacts, 8)
+    reference, hull = _qhull(contacts, edges)
     assert radius == 0.0 == reference
     _assert_same_facets(points, facets, hull)
 
@@ -129,9 +138,42 @@ def test_the_compiled_enumeration_agrees_with_numpys_on_random_polygons():
         assert type(numpy_facets).__name__ == "Facets"
         assert radius == pytest.approx(numpy_radius, rel=1e-12, abs=1e-15)
         for mine, theirs in ((facets.equations, numpy_facets.equations), (numpy_facets.equations, facets.equations)):
-            assert np.min(np.linalg.norm(mine[:, None, :] - theirs[None, :, :], axis=2), axis=1).max() < 1e-9
+            assert _gaps(mine, theirs).max() < 1e-9
         compared += 1
     assert compared >= 30
+
+
+def test_the_compiled_climb_to_the_extremes_gives_numpys_facets_on_large_polygons():
+    """Polygons of 22-31 vertices (66-93 in all: at least ``CLIMB_FROM``, where the kernel climbs
+    to each polygon's extremes instead of scanning every vertex), random three-contact sets,
+    focused and with extra angles: the same facets as the numpy enumeration's (which finds the
+    extremes from the sinusoids' phases) and Qhull's inradius."""
+    from graspplan.quality.epsilon import polygon_kernels
+    from graspplan.surfaces import Ellipsoid
+
+    rng = np.random.default_rng(8)
+    surface = Ellipsoid([1.0, 1.5, 2.0])
+    compared = 0
+    for trial in range(8):
+        sample = surface.random(rng, 3)
+        contacts = ContactSet.uniform(sample.points, sample.normals, "pcwf", mu=float(rng.uniform(0.3, 1.0)))
+        extra = [rng.uniform(0, 2 * np.pi, size=int(rng.integers(0, 6))) for _ in range(3)]
+        edges = int(rng.integers(22, 27))
+        numpy_points, numpy_radius, numpy_facets = inscribed_polytope(contacts, edges, extra=extra)
+        points, radius, facets = inscribed_polytope(contacts, edges, extra=extra, compiled=True)
+        assert len(points) >= polygon_kernels.CLIMB_FROM
+        if type(facets).__name__ != "Facets":
+            continue
+        assert type(numpy_facets).__name__ == "Facets"
+        assert radius == pytest.approx(numpy_radius, rel=1e-12, abs=1e-15)
+        for mine, theirs in ((facets.equations, numpy_facets.equations), (numpy_facets.equations, facets.equations)):
+            assert _gaps(mine, theirs).max() < 1e-9
+        if trial < 3:  # Qhull on these points (a few: 90 points take it a fraction of a second)
+            reference, hull = inradius(points)
+            assert radius == pytest.approx(reference, rel=1e-12, abs=1e-15)
+            _assert_same_facets(points, facets, hull)
+        compared += 1
+    assert compared >= 6
 
 
 def test_the_kernels_null_space_solves_and_refuses_dependent_points():

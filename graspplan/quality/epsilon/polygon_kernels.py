@@ -11,9 +11,16 @@ done differently, both on the safe side:
   combination is only used when ``1 / (|R|_F |R^-1|_F)`` (a lower bound on the ratio of its
   smallest to its largest singular value) is above ``SINGULAR``: where the SVD test passes only
   narrowly, this one may refuse, and the caller then runs Qhull;
-* each candidate is tested against every vertex's dot product (the numpy path evaluates the
-  polygons' sinusoids at the four vertices around their extremes; the two agree to rounding, far
-  below ``ON_PLANE``).
+* a candidate is tested against the two vertices that rejected the last one (neighbouring
+  candidates are mostly rejected by the same), then against each polygon's largest and smallest
+  ``n . p``, found by climbing from the last candidate's (the neighbouring candidates' extremes are
+  at or next to the same vertices): on polygon i ``n . p(t) = A + B cos t + C sin t`` is a
+  sinusoid, so its values at the vertices in angle order rise to one largest and fall to one
+  smallest, and a vertex above both neighbours is the largest (the numpy path finds the same four
+  vertices around the extremes from the sinusoid's phase; its values differ from the vertices' dot
+  products by rounding, far below ``ON_PLANE``). A facet then costs a few vertices a polygon where
+  it cost all of them (the verdict the same: a rejection names two vertices on either side, and a
+  facet's every vertex is on one side, so its extremes are).
 
 About 10 times faster than the numpy enumeration on the bracket's 33-36 points
 (benchmarks/bench_bracket.py --hulls), because the numpy one is many small batched calls.
@@ -27,6 +34,10 @@ import numpy as np
 __all__ = ["enumerate_facets", "FALLBACK", "ENUMERATED"]
 
 ENUMERATED, FALLBACK = 0, 1  # status codes of enumerate_facets
+#: from this many vertices on, a candidate's extremes are climbed to (:func:`_keep`); below, every
+#: vertex is scanned (:func:`_scan`), which is as fast there (measured in benchmarks/bench_bracket.py
+#: --hulls)
+CLIMB_FROM = 64
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -103,12 +114,12 @@ def _qr_null(rows, singular, n0, null):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _keep(normal, points, reach, out, count, witnesses):
+def _scan(normal, points, reach, out, count, witnesses):
     """Append ``normal``'s facet equation to ``out`` when every point is on one side of
-    ``normal . x = 1`` (within ``reach`` times its length); returns the new count, or -1 when
-    the normal is not finite. ``witnesses`` (2,): the last points found beyond and before a
-    rejected candidate's hyperplane, tried first (neighbouring candidates are mostly rejected by
-    the same points), then updated."""
+    ``normal . x = 1`` (within ``reach`` times its length), every vertex tested (fewer than
+    ``CLIMB_FROM``); returns the new count, or -1 when the normal is not finite. ``witnesses``
+    (2,): the last points found beyond and before a rejected candidate's hyperplane, tried first
+    (neighbouring candidates are mostly rejected by the same points), then updated."""
     length = 0.0
     for i in range(6):
         if not np.isfinite(normal[i]):
@@ -132,6 +143,88 @@ def _keep(normal, points, reach, out, count, witnesses):
         if highest > 1.0 + tolerance and lowest < 1.0 - tolerance:
             witnesses[0], witnesses[1] = beyond, before
             return count  # points on both sides: not a facet
+    if highest <= 1.0 + tolerance:  # the origin on the hull's side
+        for i in range(6):
+            out[count, i] = normal[i] / length
+        out[count, 6] = -1.0 / length
+        return count + 1
+    if lowest >= 1.0 - tolerance:  # the origin beyond the facet (outside the hull)
+        for i in range(6):
+            out[count, i] = -normal[i] / length
+        out[count, 6] = 1.0 / length
+        return count + 1
+    return count
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _value(normal, points, p):
+    s = 0.0
+    for i in range(6):
+        s += normal[i] * points[p, i]
+    return s
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _climb(normal, points, first, stop, start, sign):
+    """The vertex of the closed polygon ``points[first:stop]`` (in angle order) with the largest
+    ``sign * normal . p``, and that ``normal . p``: from ``start``, to the next vertex either way
+    while it is larger (the values along the polygon are a sampled sinusoid: one rise, one fall)."""
+    count = stop - first
+    q = start
+    best = sign * _value(normal, points, q)
+    for direction in (1, count - 1):
+        while True:
+            other = first + (q - first + direction) % count
+            value = sign * _value(normal, points, other)
+            if not value > best:
+                break
+            q, best = other, value
+    return q, sign * best
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _keep(normal, points, reach, out, count, witnesses, starts, warm):
+    """Append ``normal``'s facet equation to ``out`` when every point is on one side of
+    ``normal . x = 1`` (within ``reach`` times its length); returns the new count, or -1 when
+    the normal is not finite. ``witnesses`` (2,): the last points found beyond and before a
+    rejected candidate's hyperplane, tried first (neighbouring candidates are mostly rejected by
+    the same points), then updated; ``warm`` (3, 2): each polygon's (``starts``) vertices of the
+    largest and smallest ``normal . p`` for the last candidate, where :func:`_climb` starts, then
+    updated."""
+    length = 0.0
+    for i in range(6):
+        if not np.isfinite(normal[i]):
+            return -1
+        length += normal[i] * normal[i]
+    length = np.sqrt(length)
+    tolerance = reach * length
+    highest, lowest = -np.inf, np.inf
+    beyond, before = witnesses[0], witnesses[1]
+    for step in range(2):
+        p = witnesses[step]
+        s = _value(normal, points, p)
+        if s > highest:
+            highest = s
+            beyond = p
+        if s < lowest:
+            lowest = s
+            before = p
+    if highest > 1.0 + tolerance and lowest < 1.0 - tolerance:
+        return count  # points on both sides: not a facet (the witnesses stay)
+    for polygon in range(3):
+        first, stop = starts[polygon], starts[polygon + 1]
+        for extreme in range(2):
+            q, s = _climb(normal, points, first, stop, warm[polygon, extreme], 1.0 - 2.0 * extreme)
+            warm[polygon, extreme] = q
+            if s > highest:
+                highest = s
+                beyond = q
+            if s < lowest:
+                lowest = s
+                before = q
+            if highest > 1.0 + tolerance and lowest < 1.0 - tolerance:
+                witnesses[0], witnesses[1] = beyond, before
+                return count  # points on both sides: not a facet
     if highest <= 1.0 + tolerance:  # the origin on the hull's side
         for i in range(6):
             out[count, i] = normal[i] / length
@@ -175,6 +268,11 @@ def enumerate_facets(points, starts, on_plane, singular):
     rows5 = np.empty((5, 6))
     normal = np.empty(6)
     witnesses = np.zeros(2, dtype=np.int64)
+    climb = points.shape[0] >= CLIMB_FROM
+    warm = np.empty((3, 2), dtype=np.int64)
+    rest = np.empty((m[2], 4))
+    for polygon in range(3):
+        warm[polygon, 0] = warm[polygon, 1] = starts[polygon]
     # (2, 2, 2): an edge of each polygon
     s0, s1, s2 = starts[0], starts[1], starts[2]
     for e0 in range(m[0]):
@@ -186,25 +284,29 @@ def enumerate_facets(points, starts, on_plane, singular):
                 rows4[3, i] = points[s1 + (e1 + 1) % m[1], i]
             if not _qr_null(rows4, singular, n0, null2):
                 return out[:0], FALLBACK
-            for e2 in range(m[2]):
-                j, k = s2 + e2, s2 + (e2 + 1) % m[2]
-                aj, ak, bj0, bj1, bk0, bk1 = 1.0, 1.0, 0.0, 0.0, 0.0, 0.0
+            for v in range(m[2]):  # what the null part must add at each vertex of P_2, and its parts
+                a, b0, b1 = 1.0, 0.0, 0.0
                 for i in range(6):
-                    aj -= n0[i] * points[j, i]
-                    ak -= n0[i] * points[k, i]
-                    bj0 += points[j, i] * null2[i, 0]
-                    bj1 += points[j, i] * null2[i, 1]
-                    bk0 += points[k, i] * null2[i, 0]
-                    bk1 += points[k, i] * null2[i, 1]
+                    a -= n0[i] * points[s2 + v, i]
+                    b0 += points[s2 + v, i] * null2[i, 0]
+                    b1 += points[s2 + v, i] * null2[i, 1]
+                rest[v, 0], rest[v, 1], rest[v, 2], rest[v, 3] = a, b0, b1, np.sqrt(b0 * b0 + b1 * b1)
+            for e2 in range(m[2]):
+                j, k = e2, (e2 + 1) % m[2]
+                aj, bj0, bj1 = rest[j, 0], rest[j, 1], rest[j, 2]
+                ak, bk0, bk1 = rest[k, 0], rest[k, 1], rest[k, 2]
                 det = bj0 * bk1 - bj1 * bk0
-                size = np.sqrt(bj0 * bj0 + bj1 * bj1) * np.sqrt(bk0 * bk0 + bk1 * bk1)
+                size = rest[j, 3] * rest[k, 3]
                 if not abs(det) > singular * size:
                     return out[:0], FALLBACK
                 c0 = (aj * bk1 - ak * bj1) / det
                 c1 = (bj0 * ak - bk0 * aj) / det
                 for i in range(6):
                     normal[i] = n0[i] + null2[i, 0] * c0 + null2[i, 1] * c1
-                count = _keep(normal, points, reach, out, count, witnesses)
+                if climb:
+                    count = _keep(normal, points, reach, out, count, witnesses, starts, warm)
+                else:
+                    count = _scan(normal, points, reach, out, count, witnesses)
                 if count < 0:
                     return out[:0], FALLBACK
     # (3, 2, 1): a whole polygon (three vertices spread around it), an edge, a vertex
@@ -234,7 +336,10 @@ def enumerate_facets(points, starts, on_plane, singular):
                             return out[:0], FALLBACK
                         for i in range(6):
                             normal[i] = n0[i] + (offset / along) * null1[i, 0]
-                        count = _keep(normal, points, reach, out, count, witnesses)
+                        if climb:
+                            count = _keep(normal, points, reach, out, count, witnesses, starts, warm)
+                        else:
+                            count = _scan(normal, points, reach, out, count, witnesses)
                         if count < 0:
                             return out[:0], FALLBACK
     return out[:count], ENUMERATED
