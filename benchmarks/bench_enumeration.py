@@ -4,11 +4,12 @@ PCWF contacts) at growing polygon sizes, against a baseline tree in the same run
     python benchmarks/bench_enumeration.py [--baseline main] [--grasps 6] [--repeat 5]
 
 Per size, ``--grasps`` random three-contact grasps (the ellipsoid 1 x 1.5 x 2, mu 0.6), the polytope
-of ``inscribed_polytope(contacts, edges, compiled=True)`` for 12, 20, 32 and 56 uniform edges (36,
-60, 96 and 168 vertices: the first stage's size, and the refinements' and the last resort's), best
-of ``--repeat`` each after one untimed call (the kernel loaded). Each tree runs in its own process
-(``PYTHONPATH``: this checkout, and ``--baseline REF`` extracted as ``bench_speed.py`` does), the
-trees alternating. Columns: median milliseconds per polytope, the ratio this / baseline, the
+of ``inscribed_polytope(contacts, edges, compiled=True)`` for 12, 20, 32, 40 and 56 uniform edges
+(36, 60, 96, 120 and 168 vertices: the first stage's size, and the refinements' and the last
+resort's), best of ``--repeat`` each after one untimed call (the kernel loaded). Each tree runs in
+its own process (``PYTHONPATH``: this checkout, and ``--baseline REF`` extracted as
+``bench_speed.py`` does), the trees alternating, ``--rounds`` times (each size's best median kept:
+this machine's load moves between runs). Columns: median milliseconds per polytope, the ratio this / baseline, the
 facets, and whether both trees gave the same facets to the bit. Not part of the test command.
 """
 
@@ -22,7 +23,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-EDGES = (12, 20, 32, 56)
+EDGES = (12, 20, 32, 40, 56)
 
 
 def _probe(grasps: int, repeat: int) -> dict:
@@ -73,6 +74,7 @@ def main(argv=None) -> None:
     parser.add_argument("--baseline", default="main", help="git ref of the baseline, or 'none'")
     parser.add_argument("--grasps", type=int, default=6)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--probe", nargs=2, type=int, metavar=("GRASPS", "REPEAT"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.probe:
@@ -84,12 +86,12 @@ def main(argv=None) -> None:
     trees = trees_under_test(args.baseline)
     load = os.getloadavg()[0]
     found = {name: [] for name in trees}
-    for _ in range(2):  # alternating; each tree's best median per size
+    for _ in range(args.rounds):  # alternating; each tree's best median per size
         for name, tree in trees.items():
             found[name].append(_run(tree, args.grasps, args.repeat))
     best = {name: {edges: min(run[edges]["ms"] for run in runs) for edges in EDGES} for name, runs in found.items()}
     print(f"\nMachine: {os.cpu_count()} cores; load {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end; "
-          f"{args.grasps} grasps, best of {args.repeat}, two alternating runs per tree; baseline: {args.baseline}.\n")  # fmt: skip
+          f"{args.grasps} grasps, best of {args.repeat}, {args.rounds} alternating runs per tree; baseline: {args.baseline}.\n")  # fmt: skip
     print("| edges | vertices | this ms | baseline ms | this / baseline | facets | same facets |")
     print("|---:|---:|---:|---:|---:|---:|---|")
     for edges in EDGES:

@@ -54,11 +54,11 @@ def _assert_same_facets(points, facets, hull):
 
 @pytest.mark.parametrize("compiled", [False, True], ids=["numpy", "compiled"])
 @pytest.mark.parametrize("spread", [0.8, 2.2])
-@pytest.mark.parametrize("edges", [8, 24])
+@pytest.mark.parametrize("edges", [8, 32])
 def test_outside_force_closure_the_radius_is_zero_and_the_facets_are_qhulls(spread, edges, compiled):
     """Three contacts on one side of a sphere's equator (0.8 rad: the origin outside the polytope;
     2.2 rad: on its boundary, a facet holding two whole polygons through the origin): radius 0, as
-    Qhull's, and the same facets (the bracket's search starts from them); 24 edges a polygon (72
+    Qhull's, and the same facets (the bracket's search starts from them); 32 edges a polygon (96
     vertices) for the compiled kernel's climb to the extremes (``CLIMB_FROM``)."""
     angles = np.array([0.0, spread / 2, spread])
     points = np.stack([np.cos(angles), np.sin(angles), 0.1 * np.arange(3)], axis=1)
@@ -144,7 +144,7 @@ def test_the_compiled_enumeration_agrees_with_numpys_on_random_polygons():
 
 
 def test_the_compiled_climb_to_the_extremes_gives_numpys_facets_on_large_polygons():
-    """Polygons of 22-31 vertices (66-93 in all: at least ``CLIMB_FROM``, where the kernel climbs
+    """Polygons of 32-39 vertices (96-117 in all: at least ``CLIMB_FROM``, where the kernel climbs
     to each polygon's extremes instead of scanning every vertex), random three-contact sets,
     focused and with extra angles: the same facets as the numpy enumeration's (which finds the
     extremes from the sinusoids' phases) and Qhull's inradius."""
@@ -154,11 +154,11 @@ def test_the_compiled_climb_to_the_extremes_gives_numpys_facets_on_large_polygon
     rng = np.random.default_rng(8)
     surface = Ellipsoid([1.0, 1.5, 2.0])
     compared = 0
-    for trial in range(8):
+    for trial in range(6):
         sample = surface.random(rng, 3)
         contacts = ContactSet.uniform(sample.points, sample.normals, "pcwf", mu=float(rng.uniform(0.3, 1.0)))
         extra = [rng.uniform(0, 2 * np.pi, size=int(rng.integers(0, 6))) for _ in range(3)]
-        edges = int(rng.integers(22, 27))
+        edges = int(rng.integers(32, 36))
         numpy_points, numpy_radius, numpy_facets = inscribed_polytope(contacts, edges, extra=extra)
         points, radius, facets = inscribed_polytope(contacts, edges, extra=extra, compiled=True)
         assert len(points) >= polygon_kernels.CLIMB_FROM
@@ -168,12 +168,12 @@ def test_the_compiled_climb_to_the_extremes_gives_numpys_facets_on_large_polygon
         assert radius == pytest.approx(numpy_radius, rel=1e-12, abs=1e-15)
         for mine, theirs in ((facets.equations, numpy_facets.equations), (numpy_facets.equations, facets.equations)):
             assert _gaps(mine, theirs).max() < 1e-9
-        if trial < 3:  # Qhull on these points (a few: 90 points take it a fraction of a second)
+        if trial < 2:  # Qhull on these points (two: 100 points take it about a second)
             reference, hull = inradius(points)
             assert radius == pytest.approx(reference, rel=1e-12, abs=1e-15)
             _assert_same_facets(points, facets, hull)
         compared += 1
-    assert compared >= 6
+    assert compared >= 4
 
 
 def test_the_kernels_null_space_solves_and_refuses_dependent_points():

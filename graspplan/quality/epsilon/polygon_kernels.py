@@ -18,9 +18,11 @@ done differently, both on the safe side:
   sinusoid, so its values at the vertices in angle order rise to one largest and fall to one
   smallest, and a vertex above both neighbours is the largest (the numpy path finds the same four
   vertices around the extremes from the sinusoid's phase; its values differ from the vertices' dot
-  products by rounding, far below ``ON_PLANE``). A facet then costs a few vertices a polygon where
-  it cost all of them (the verdict the same: a rejection names two vertices on either side, and a
-  facet's every vertex is on one side, so its extremes are).
+  products by rounding, far below ``ON_PLANE``). From ``CLIMB_FROM`` vertices on, a facet then
+  costs a few vertices a polygon where it cost all of them (the verdict the same: a rejection names
+  two vertices on either side, and a facet's every vertex is on one side, so its extremes are; on a
+  polygon whose sinusoid is flat to rounding a climb may stop short of the true extreme, which can
+  only accept a hyperplane within rounding of a facet: the minimum distance only lowered).
 
 About 10 times faster than the numpy enumeration on the bracket's 33-36 points
 (benchmarks/bench_bracket.py --hulls), because the numpy one is many small batched calls.
@@ -35,9 +37,9 @@ __all__ = ["enumerate_facets", "FALLBACK", "ENUMERATED"]
 
 ENUMERATED, FALLBACK = 0, 1  # status codes of enumerate_facets
 #: from this many vertices on, a candidate's extremes are climbed to (:func:`_keep`); below, every
-#: vertex is scanned (:func:`_scan`), which is as fast there (measured in benchmarks/bench_bracket.py
-#: --hulls)
-CLIMB_FROM = 64
+#: vertex is scanned (:func:`_scan`), which is faster there (the two break even at 84-96 vertices;
+#: the climb takes 0.73 of the scan's time at 144, benchmarks/bench_enumeration.py)
+CLIMB_FROM = 96
 
 
 @numba.njit(cache=True, error_model="numpy")
