@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -60,12 +59,9 @@ def _probe(seed: int, grasps: int) -> dict:
 
 
 def _run(tree: Path, seed: int, grasps: int) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(tree))
-    done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--probe", str(seed), str(grasps)],
-                          env=env, cwd=tree, capture_output=True, text=True)  # fmt: skip
-    if done.returncode != 0:
-        raise SystemExit(f"probe {seed} on {tree} failed:\n{done.stderr[-2000:]}")
-    return {int(k): v for k, v in json.loads(done.stdout.strip().splitlines()[-1]).items()}
+    from bench_speed import run_json
+
+    return {int(k): v for k, v in run_json(tree, Path(__file__).resolve(), "--probe", seed, grasps).items()}
 
 
 def main(argv=None) -> None:

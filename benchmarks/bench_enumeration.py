@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
@@ -61,12 +60,9 @@ def _probe(grasps: int, repeat: int) -> dict:
 
 
 def _run(tree: Path, grasps: int, repeat: int) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(tree))
-    done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--probe", str(grasps), str(repeat)],
-                          env=env, cwd=tree, capture_output=True, text=True)  # fmt: skip
-    if done.returncode != 0:
-        raise SystemExit(f"probe on {tree} failed:\n{done.stderr[-2000:]}")
-    return {int(k): v for k, v in json.loads(done.stdout.strip().splitlines()[-1]).items()}
+    from bench_speed import run_json
+
+    return {int(k): v for k, v in run_json(tree, Path(__file__).resolve(), "--probe", grasps, repeat).items()}
 
 
 def main(argv=None) -> None:

@@ -68,12 +68,18 @@ def trees_under_test(ref: str) -> dict:
     return trees
 
 
-def probe(tree: Path, *args) -> dict:
+def run_json(tree: Path, script: Path, *args) -> dict:
+    """``python SCRIPT ARGS`` in a new process on ``tree`` (``PYTHONPATH``, and the working
+    folder): the JSON of its last line of output (a benchmark's probe)."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    done = subprocess.run([sys.executable, str(PROBE), *map(str, args)], env=env, capture_output=True, text=True, cwd=tree)
+    done = subprocess.run([sys.executable, str(script), *map(str, args)], env=env, capture_output=True, text=True, cwd=tree)
     if done.returncode != 0:
-        raise SystemExit(f"probe {args} on {tree} failed:\n{done.stderr[-2000:]}")
+        raise SystemExit(f"{Path(script).name} {args} on {tree} failed:\n{done.stderr[-2000:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def probe(tree: Path, *args) -> dict:
+    return run_json(tree, PROBE, *args)
 
 
 def meshes(faces: list[int], extras: bool = True) -> list[tuple[str, Path]]:

@@ -116,64 +116,45 @@ def test_the_l1_bracket_is_the_same_with_qhull(monkeypatch):
     assert enumerated.upper == qhull.upper and enumerated.rounds == qhull.rounds
 
 
-def test_the_compiled_enumeration_agrees_with_numpys_on_random_polygons():
+@pytest.mark.parametrize(
+    "seed, trials, edges, lowest_mu, qhull_trials, least",
+    [(3, 40, (4, 10), 0.2, 0, 30), (8, 6, (32, 36), 0.3, 2, 4)],
+    ids=["scanned", "climbed"],
+)
+def test_the_compiled_enumeration_agrees_with_numpys_on_random_polygons(seed, trials, edges, lowest_mu, qhull_trials, least):
     """Random three-contact sets (not all force closure), frictions, edge counts and extra angles:
     the compiled kernel's facets are the numpy enumeration's (each hyperplane of one among the
-    other's), the same inradius; it falls back to Qhull only where numpy's does or its stricter
-    independence test refuses, never the other way round."""
+    other's; numpy finds each polygon's extremes from its sinusoid's phase), the same inradius; it
+    falls back to Qhull only where numpy's does or its stricter independence test refuses, never the
+    other way round. ``scanned``: 4-9 edges, every vertex tested; ``climbed``: 32-35 edges (96 or
+    more vertices: ``CLIMB_FROM``, where the kernel climbs to each polygon's extremes), the first two
+    also against Qhull's facets and inradius."""
+    from graspplan.quality.epsilon import polygon_kernels
     from graspplan.surfaces import Ellipsoid
 
-    rng = np.random.default_rng(3)
+    rng = np.random.default_rng(seed)
     surface = Ellipsoid([1.0, 1.5, 2.0])
     compared = 0
-    for _ in range(40):
+    for trial in range(trials):
         sample = surface.random(rng, 3)
-        contacts = ContactSet.uniform(sample.points, sample.normals, "pcwf", mu=float(rng.uniform(0.2, 1.0)))
-        extra = [rng.uniform(0, 2 * np.pi, size=int(rng.integers(0, 4))) for _ in range(3)]
-        edges = int(rng.integers(4, 10))
-        numpy_points, numpy_radius, numpy_facets = inscribed_polytope(contacts, edges, extra=extra)
-        points, radius, facets = inscribed_polytope(contacts, edges, extra=extra, compiled=True)
+        contacts = ContactSet.uniform(sample.points, sample.normals, "pcwf", mu=float(rng.uniform(lowest_mu, 1.0)))
+        extra = [rng.uniform(0, 2 * np.pi, size=int(rng.integers(0, 4 if trials > 10 else 6))) for _ in range(3)]
+        count = int(rng.integers(*edges))
+        numpy_points, numpy_radius, numpy_facets = inscribed_polytope(contacts, count, extra=extra)
+        points, radius, facets = inscribed_polytope(contacts, count, extra=extra, compiled=True)
+        assert (len(points) >= polygon_kernels.CLIMB_FROM) == (edges[0] * 3 >= polygon_kernels.CLIMB_FROM)
         if type(facets).__name__ != "Facets":
             continue  # Qhull's, as the caller does
         assert type(numpy_facets).__name__ == "Facets"
         assert radius == pytest.approx(numpy_radius, rel=1e-12, abs=1e-15)
         for mine, theirs in ((facets.equations, numpy_facets.equations), (numpy_facets.equations, facets.equations)):
             assert _gaps(mine, theirs).max() < 1e-9
-        compared += 1
-    assert compared >= 30
-
-
-def test_the_compiled_climb_to_the_extremes_gives_numpys_facets_on_large_polygons():
-    """Polygons of 32-39 vertices (96-117 in all: at least ``CLIMB_FROM``, where the kernel climbs
-    to each polygon's extremes instead of scanning every vertex), random three-contact sets,
-    focused and with extra angles: the same facets as the numpy enumeration's (which finds the
-    extremes from the sinusoids' phases) and Qhull's inradius."""
-    from graspplan.quality.epsilon import polygon_kernels
-    from graspplan.surfaces import Ellipsoid
-
-    rng = np.random.default_rng(8)
-    surface = Ellipsoid([1.0, 1.5, 2.0])
-    compared = 0
-    for trial in range(6):
-        sample = surface.random(rng, 3)
-        contacts = ContactSet.uniform(sample.points, sample.normals, "pcwf", mu=float(rng.uniform(0.3, 1.0)))
-        extra = [rng.uniform(0, 2 * np.pi, size=int(rng.integers(0, 6))) for _ in range(3)]
-        edges = int(rng.integers(32, 36))
-        numpy_points, numpy_radius, numpy_facets = inscribed_polytope(contacts, edges, extra=extra)
-        points, radius, facets = inscribed_polytope(contacts, edges, extra=extra, compiled=True)
-        assert len(points) >= polygon_kernels.CLIMB_FROM
-        if type(facets).__name__ != "Facets":
-            continue
-        assert type(numpy_facets).__name__ == "Facets"
-        assert radius == pytest.approx(numpy_radius, rel=1e-12, abs=1e-15)
-        for mine, theirs in ((facets.equations, numpy_facets.equations), (numpy_facets.equations, facets.equations)):
-            assert _gaps(mine, theirs).max() < 1e-9
-        if trial < 2:  # Qhull on these points (two: 100 points take it about a second)
+        if trial < qhull_trials:  # Qhull on these points (a few: 100 points take it about a second)
             reference, hull = inradius(points)
             assert radius == pytest.approx(reference, rel=1e-12, abs=1e-15)
             _assert_same_facets(points, facets, hull)
         compared += 1
-    assert compared >= 4
+    assert compared >= least
 
 
 def test_the_kernels_null_space_solves_and_refuses_dependent_points():

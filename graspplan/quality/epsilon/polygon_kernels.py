@@ -115,36 +115,22 @@ def _qr_null(rows, singular, n0, null):
     return True
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _scan(normal, points, reach, out, count, witnesses):
-    """Append ``normal``'s facet equation to ``out`` when every point is on one side of
-    ``normal . x = 1`` (within ``reach`` times its length), every vertex tested (fewer than
-    ``CLIMB_FROM``); returns the new count, or -1 when the normal is not finite. ``witnesses``
-    (2,): the last points found beyond and before a rejected candidate's hyperplane, tried first
-    (neighbouring candidates are mostly rejected by the same points), then updated."""
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _length(normal):
+    """``|normal|``, or -1 when a component is not finite."""
     length = 0.0
     for i in range(6):
         if not np.isfinite(normal[i]):
-            return -1
+            return -1.0
         length += normal[i] * normal[i]
-    length = np.sqrt(length)
-    tolerance = reach * length
-    highest, lowest = -np.inf, np.inf
-    beyond, before = witnesses[0], witnesses[1]
-    for step in range(points.shape[0] + 2):
-        p = witnesses[step] if step < 2 else step - 2
-        s = 0.0
-        for i in range(6):
-            s += normal[i] * points[p, i]
-        if s > highest:
-            highest = s
-            beyond = p
-        if s < lowest:
-            lowest = s
-            before = p
-        if highest > 1.0 + tolerance and lowest < 1.0 - tolerance:
-            witnesses[0], witnesses[1] = beyond, before
-            return count  # points on both sides: not a facet
+    return np.sqrt(length)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _written(normal, length, highest, lowest, tolerance, out, count):
+    """A candidate no vertex pair rejected: its equation appended to ``out`` with the origin's side
+    inward (every vertex at most 1 + tolerance), or outward (every vertex at least 1 - tolerance:
+    the origin beyond the facet, outside the hull); the new count."""
     if highest <= 1.0 + tolerance:  # the origin on the hull's side
         for i in range(6):
             out[count, i] = normal[i] / length
@@ -156,6 +142,41 @@ def _scan(normal, points, reach, out, count, witnesses):
         out[count, 6] = 1.0 / length
         return count + 1
     return count
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _tracked(s, p, highest, beyond, lowest, before):
+    """The largest and smallest values so far and their vertices, with vertex ``p``'s value ``s``."""
+    if s > highest:
+        highest, beyond = s, p
+    if s < lowest:
+        lowest, before = s, p
+    return highest, beyond, lowest, before
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _scan(normal, points, reach, out, count, witnesses):
+    """Append ``normal``'s facet equation to ``out`` when every point is on one side of
+    ``normal . x = 1`` (within ``reach`` times its length), every vertex tested (fewer than
+    ``CLIMB_FROM``); returns the new count, or -1 when the normal is not finite. ``witnesses``
+    (2,): the last points found beyond and before a rejected candidate's hyperplane, tried first
+    (neighbouring candidates are mostly rejected by the same points), then updated."""
+    length = _length(normal)
+    if length < 0.0:
+        return -1
+    tolerance = reach * length
+    highest, lowest = -np.inf, np.inf
+    beyond, before = witnesses[0], witnesses[1]
+    for step in range(points.shape[0] + 2):
+        p = witnesses[step] if step < 2 else step - 2
+        s = 0.0
+        for i in range(6):
+            s += normal[i] * points[p, i]
+        highest, beyond, lowest, before = _tracked(s, p, highest, beyond, lowest, before)
+        if highest > 1.0 + tolerance and lowest < 1.0 - tolerance:
+            witnesses[0], witnesses[1] = beyond, before
+            return count  # points on both sides: not a facet
+    return _written(normal, length, highest, lowest, tolerance, out, count)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -193,24 +214,15 @@ def _keep(normal, points, reach, out, count, witnesses, starts, warm):
     the same points), then updated; ``warm`` (3, 2): each polygon's (``starts``) vertices of the
     largest and smallest ``normal . p`` for the last candidate, where :func:`_climb` starts, then
     updated."""
-    length = 0.0
-    for i in range(6):
-        if not np.isfinite(normal[i]):
-            return -1
-        length += normal[i] * normal[i]
-    length = np.sqrt(length)
+    length = _length(normal)
+    if length < 0.0:
+        return -1
     tolerance = reach * length
     highest, lowest = -np.inf, np.inf
     beyond, before = witnesses[0], witnesses[1]
     for step in range(2):
         p = witnesses[step]
-        s = _value(normal, points, p)
-        if s > highest:
-            highest = s
-            beyond = p
-        if s < lowest:
-            lowest = s
-            before = p
+        highest, beyond, lowest, before = _tracked(_value(normal, points, p), p, highest, beyond, lowest, before)
     if highest > 1.0 + tolerance and lowest < 1.0 - tolerance:
         return count  # points on both sides: not a facet (the witnesses stay)
     for polygon in range(3):
@@ -218,26 +230,11 @@ def _keep(normal, points, reach, out, count, witnesses, starts, warm):
         for extreme in range(2):
             q, s = _climb(normal, points, first, stop, warm[polygon, extreme], 1.0 - 2.0 * extreme)
             warm[polygon, extreme] = q
-            if s > highest:
-                highest = s
-                beyond = q
-            if s < lowest:
-                lowest = s
-                before = q
+            highest, beyond, lowest, before = _tracked(s, q, highest, beyond, lowest, before)
             if highest > 1.0 + tolerance and lowest < 1.0 - tolerance:
                 witnesses[0], witnesses[1] = beyond, before
                 return count  # points on both sides: not a facet
-    if highest <= 1.0 + tolerance:  # the origin on the hull's side
-        for i in range(6):
-            out[count, i] = normal[i] / length
-        out[count, 6] = -1.0 / length
-        return count + 1
-    if lowest >= 1.0 - tolerance:  # the origin beyond the facet (outside the hull)
-        for i in range(6):
-            out[count, i] = -normal[i] / length
-        out[count, 6] = 1.0 / length
-        return count + 1
-    return count
+    return _written(normal, length, highest, lowest, tolerance, out, count)
 
 
 @numba.njit(cache=True, error_model="numpy")
