@@ -314,3 +314,31 @@ def test_qhull_retries_with_a_searched_initial_simplex_where_its_defaults_fail()
     interval = bracket(support, worst)
     assert interval.upper - interval.lower <= WIDTH * interval.upper
     assert interval.points < 100
+
+
+def test_the_greedy_cover_takes_the_candidate_lifting_the_most_remaining_tests_each_time():
+    """One round of the support-point placement's cover (L2, three PCWF contacts): its chosen points
+    are those of a greedy set cover that recounts, at every pick, how many of the still-short tests
+    each candidate lifts to the target (the cover keeps the counts as the chosen candidates' tests
+    leave instead: the same integers, so the same picks)."""
+    support = SupportFunction(closed_grasp("pcwf", 3, 0), "l2")
+    worst = wd.worst_direction(support)
+    tests = bracket_module._initial_tests(support, worst)
+    points = bracket_module._initial_points(support, worst)
+    target = worst.value * (1.0 - bracket_module.COARSE_LEVELS[-1])
+    covered = np.max(tests @ points.T, axis=1)
+    placed, _ = bracket_module._cover(support, tests, target, points, bracket_module.GREEDY_BATCH)
+    short = np.flatnonzero(covered < target)
+    order = short[np.argsort(covered[short], kind="stable")]
+    candidates = bracket_module._points(support, tests[order[: bracket_module.GREEDY_CANDIDATES]])
+    remaining = tests[short] @ candidates.T >= target
+    expected = []
+    for _ in range(bracket_module.GREEDY_BATCH):
+        counts = remaining.sum(axis=0)
+        if counts.max() == 0:
+            break
+        best = int(np.argmax(counts))
+        expected.append(candidates[best])
+        remaining[remaining[:, best].copy()] = False
+    assert len(expected) > 1
+    np.testing.assert_array_equal(placed[len(points) : len(points) + len(expected)], np.array(expected))

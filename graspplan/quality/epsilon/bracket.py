@@ -181,13 +181,15 @@ def _cover(support: SupportFunction, tests: np.ndarray, target: float, points: n
             break
         lifts = tests[short] @ candidates.T >= target
         chosen = []
+        counts = lifts.sum(axis=0)  # kept as the chosen candidates' tests leave (the same integers)
         for _ in range(GREEDY_BATCH):
-            counts = lifts.sum(axis=0)
             best = int(np.argmax(counts))
             if counts[best] == 0:
                 break
             chosen.append(best)
-            lifts[lifts[:, best]] = False
+            lifted = np.flatnonzero(lifts[:, best])
+            counts -= lifts[lifted].sum(axis=0)
+            lifts[lifted] = False
         if not chosen:
             break
         new = candidates[chosen]
