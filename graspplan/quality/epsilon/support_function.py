@@ -89,14 +89,18 @@ class SupportFunction:
         # the compiled L2 kernels apply where every model has a kernel code (SFCE projections:
         # numpy); l2_kernel_arguments is their leading arguments ``(G, nu, mu, codes, offsets)``
         # (inward normals), or None where they do not apply (another budget, not compiled, SFCE)
-        self._l2_codes = None
         self.l2_kernel_arguments = None
         codes = [model.behaviour.l2_kernel_code for model in contacts.models] if self.compiled and self.budget is Budget.L2 else [None]
         if all(code is not None for code in codes):
-            self._l2_codes = np.array(codes, dtype=np.int64)
+            codes = np.array(codes, dtype=np.int64)
             self.l2_kernel_arguments = (
-                self.G, np.ascontiguousarray(nu), np.asarray(contacts.mu, dtype=float), self._l2_codes, np.asarray(offsets, dtype=np.int64)
+                self.G, np.ascontiguousarray(nu), np.asarray(contacts.mu, dtype=float), codes, np.asarray(offsets, dtype=np.int64)
             )
+
+    @property
+    def _l2_codes(self):
+        """The contacts' compiled L2 projection codes, or None where the kernels do not apply."""
+        return None if self.l2_kernel_arguments is None else self.l2_kernel_arguments[3]
 
     # -- per-contact slice supports ------------------------------------------------------------
     def raw(self, D: np.ndarray):
@@ -142,7 +146,7 @@ class SupportFunction:
         """``h(d)`` for a batch (m, 6) of directions (not necessarily unit: h is 1-homogeneous)."""
         D = np.atleast_2d(D)
         if self.budget is Budget.L2:
-            if self._l2_codes is not None:
+            if self.l2_kernel_arguments is not None:
                 from . import l2_kernels  # numba: only a compiled support function loads it
 
                 return l2_kernels.l2_values(*self.l2_kernel_arguments, np.ascontiguousarray(D, dtype=float))

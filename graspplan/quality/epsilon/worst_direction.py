@@ -246,8 +246,8 @@ def kernel_data(support: SupportFunction) -> KernelData:
 #: relative duality gap of the compiled tangent-plane steps; the L1 Newton polish then takes the
 #: value to rounding, and LINF ends with a reference (Clarabel) step
 COMPILED_GAP = 1e-6
-#: the compiled path is used for L1 and LINF (False: every solve takes the reference path;
-#: the tests compare both)
+#: the compiled path is used for L1 and LINF, and for L2 with FPC / PCWF contacts (False: every
+#: solve takes the reference path; the tests compare both)
 COMPILED = True
 
 
