@@ -19,11 +19,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from bench_speed import run_probe, trees_under_test  # (this script's folder is on sys.path)
+
+SCRIPT = Path(__file__).resolve()
 COUNTS = (4, 5, 7)
 FRICTIONS = (0.3, 0.6, 1.0)
 
@@ -31,7 +32,6 @@ FRICTIONS = (0.3, 0.6, 1.0)
 def _probe(seed: int, grasps: int) -> dict:
     import numpy as np
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))
     from bench_bracket import closed_grasps
 
     from graspplan.quality.epsilon.bracket import bracket
@@ -58,12 +58,6 @@ def _probe(seed: int, grasps: int) -> dict:
     return out
 
 
-def _run(tree: Path, seed: int, grasps: int) -> dict:
-    from bench_speed import run_json
-
-    return {int(k): v for k, v in run_json(tree, Path(__file__).resolve(), "--probe", seed, grasps).items()}
-
-
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default="main", help="git ref of the baseline, or 'none'")
@@ -76,15 +70,12 @@ def main(argv=None) -> None:
         return
     import numpy as np
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from bench_speed import trees_under_test
-
     trees = trees_under_test(args.baseline)
     load = os.getloadavg()
     gathered = {name: {count: {"times": [], "widths": []} for count in COUNTS} for name in trees}
     for seed in args.seeds:
         for name, tree in trees.items():
-            for count, found in _run(tree, seed, args.grasps).items():
+            for count, found in run_probe(tree, SCRIPT, seed, args.grasps).items():
                 for key in ("times", "widths"):
                     gathered[name][count][key] += found[key]
     print(f"\nMachine: {os.cpu_count()} cores; load {load[0]:.1f} at the start, {os.getloadavg()[0]:.1f} at the end; "

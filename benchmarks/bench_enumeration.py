@@ -18,10 +18,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from bench_speed import run_probe, trees_under_test  # (this script's folder is on sys.path)
+
+SCRIPT = Path(__file__).resolve()
 EDGES = (12, 20, 32, 40, 56)
 
 
@@ -59,12 +60,6 @@ def _probe(grasps: int, repeat: int) -> dict:
     return out
 
 
-def _run(tree: Path, grasps: int, repeat: int) -> dict:
-    from bench_speed import run_json
-
-    return {int(k): v for k, v in run_json(tree, Path(__file__).resolve(), "--probe", grasps, repeat).items()}
-
-
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default="main", help="git ref of the baseline, or 'none'")
@@ -76,15 +71,12 @@ def main(argv=None) -> None:
     if args.probe:
         print(json.dumps(_probe(*args.probe)))
         return
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from bench_speed import trees_under_test
-
     trees = trees_under_test(args.baseline)
     load = os.getloadavg()[0]
     found = {name: [] for name in trees}
     for _ in range(args.rounds):  # alternating; each tree's best median per size
         for name, tree in trees.items():
-            found[name].append(_run(tree, args.grasps, args.repeat))
+            found[name].append(run_probe(tree, SCRIPT, args.grasps, args.repeat))
     best = {name: {edges: min(run[edges]["ms"] for run in runs) for edges in EDGES} for name, runs in found.items()}
     print(f"\nMachine: {os.cpu_count()} cores; load {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end; "
           f"{args.grasps} grasps, best of {args.repeat}, {args.rounds} alternating runs per tree; baseline: {args.baseline}.\n")  # fmt: skip

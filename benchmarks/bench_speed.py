@@ -78,6 +78,13 @@ def run_json(tree: Path, script: Path, *args) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+def run_probe(tree: Path, script: Path, *args) -> dict:
+    """:func:`run_json` of ``script --probe ARGS`` (a side-by-side benchmark's own probe mode), its
+    keys that are integers back as ints (JSON writes them as strings)."""
+    found = run_json(tree, script, "--probe", *args)
+    return {int(key) if key.isdigit() else key: value for key, value in found.items()}
+
+
 def probe(tree: Path, *args) -> dict:
     return run_json(tree, PROBE, *args)
 
