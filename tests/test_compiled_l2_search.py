@@ -106,3 +106,19 @@ def test_a_grasp_without_force_closure_is_zero_on_the_compiled_path():
     open_contacts = ContactSet.uniform(points, normals, "pcwf", mu=0.3, torque_scale=1.5)
     worst = wd.worst_direction(SupportFunction(open_contacts, "l2"))
     assert worst.value == 0.0
+
+
+def test_checked_and_trusted_contact_sets_give_the_kernels_the_same_argument_types():
+    """numba compiles a kernel once per argument types, read-only arrays included: a checked
+    ContactSet's mu is read-only where a flow's trusted one is not, and each kernel compiled twice
+    in a process that saw both, until the support function passed copies of its own."""
+    import numba
+
+    checked = closed_grasp("pcwf", 3)
+    trusted = type(checked).trusted(
+        checked.points.copy(), checked.normals.copy(), checked.models, checked.mu.copy(), checked.torsion_mu.copy(), checked.torque_scale
+    )
+    assert not checked.mu.flags.writeable and trusted.mu.flags.writeable
+    types = [[numba.typeof(a) for a in SupportFunction(c, "l2").l2_kernel_arguments] for c in (checked, trusted)]
+    assert types[0] == types[1]
+    assert SupportFunction(checked, "l2").l2_kernel_arguments[2].base is None  # a copy: never the set's own mu

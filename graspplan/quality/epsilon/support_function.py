@@ -93,8 +93,11 @@ class SupportFunction:
         codes = [model.behaviour.l2_kernel_code for model in contacts.models] if self.compiled and self.budget is Budget.L2 else [None]
         if all(code is not None for code in codes):
             codes = np.array(codes, dtype=np.int64)
+            # fresh (writable) copies: numba compiles a kernel once per argument type, and a
+            # checked ContactSet's mu is read-only where a flow's trusted one is not, which
+            # compiled every L2 kernel twice in a job
             self.l2_kernel_arguments = (
-                self.G, np.ascontiguousarray(nu), np.asarray(contacts.mu, dtype=float), codes, np.asarray(offsets, dtype=np.int64)
+                self.G, np.ascontiguousarray(nu), np.array(contacts.mu, dtype=float), codes, np.array(offsets, dtype=np.int64)
             )
 
     @property
