@@ -117,6 +117,45 @@ def test_every_other_status_is_a_solver_error_never_a_value(status):
         solution.require("probe")
 
 
+class _Raw:
+    """What clarabel's solve returns, as far as the adapter reads it."""
+
+    def __init__(self, status, x=0.0):
+        self.status, self.x, self.z, self.iterations = status, [x], [0.0], 7
+
+
+def _retrying(monkeypatch, statuses):
+    """A one-variable problem whose solves end with ``statuses`` in turn; the settings each saw."""
+    problem = clarabel_adapter.ConicProblem(np.array([1.0]), np.array([[-1.0]]), np.array([-1.0]), [NONNEG], [1], tolerance=1e-10)
+    seen, queue = [], list(statuses)
+
+    def once():
+        seen.append((problem.settings.iterative_refinement_reltol, problem.settings.equilibrate_enable))
+        return _Raw(queue.pop(0), x=float(len(seen)))
+
+    monkeypatch.setattr(problem, "_solve_once", once)
+    return problem, seen
+
+
+def test_an_almost_solved_solve_is_retried_and_the_settings_restored(monkeypatch):
+    problem, seen = _retrying(monkeypatch, ["AlmostSolved", "AlmostSolved", "Solved"])
+    default = (problem.settings.iterative_refinement_reltol, problem.settings.equilibrate_enable)
+    solution = problem.solve()
+    assert solution.status is SolveStatus.OPTIMAL and solution.x[0] == 3.0  # the third solve's
+    assert seen == [default, (1e-14, True), (default[0], False)]  # each retry's own change only
+    assert (problem.settings.iterative_refinement_reltol, problem.settings.equilibrate_enable) == default
+
+
+def test_when_no_retry_solves_the_first_inaccurate_solve_is_returned(monkeypatch):
+    problem, seen = _retrying(monkeypatch, ["AlmostSolved", "NumericalError", "AlmostSolved"])
+    solution = problem.solve()
+    assert solution.status is SolveStatus.OPTIMAL_INACCURATE and solution.x[0] == 1.0 and len(seen) == 3
+    problem, seen = _retrying(monkeypatch, ["Solved"])
+    assert problem.solve().x[0] == 1.0 and len(seen) == 1  # a solved problem is solved once
+    problem, seen = _retrying(monkeypatch, ["MaxIterations"])
+    assert problem.solve().status is SolveStatus.USER_LIMIT and len(seen) == 1  # only AlmostSolved is retried
+
+
 def test_almost_infeasible_counts_as_infeasible_outside_strict_mode_only():
     almost = _solution("AlmostPrimalInfeasible")
     assert almost.infeasible(strict=False) and not almost.infeasible(strict=True)

@@ -14,6 +14,7 @@ from graspplan.contacts import ContactSet, cone_axis, grasp_map
 from graspplan.errors import SolverError
 from graspplan.solvers import clarabel_adapter
 from graspplan.quality.margin import MarginStatus, solve_margin
+from graspplan.tolerances import Tolerances
 from margin_helpers import (
     contacts_with,
     directional_difference,
@@ -130,3 +131,20 @@ def test_margin_is_invariant_under_rigid_motion_and_permutation(seed, model):
     permuted = contacts.replace(contacts.points[order], contacts.normals[order])
     assert solve_margin(moved).value == pytest.approx(value, abs=1e-7)
     assert solve_margin(permuted).value == pytest.approx(value, abs=1e-7)
+
+
+def test_a_margin_that_clarabel_solves_only_inaccurately_at_first_is_solved_by_the_retry(monkeypatch):
+    """Hypothesis found it (test_analytic_center's invariance test, seed 81): an ordinary 4-contact
+    PCWF grasp whose rotated copy ends AlmostSolved at the 1e-10 tolerance, which strict mode (the
+    suite's) refuses. The adapter's retry (clarabel_adapter.RETRIES) solves it, to the margin of
+    the grasp as it was."""
+    rng = np.random.default_rng(81)
+    contacts = contacts_with(rng, 4, "pcwf", True)
+    R = random_rotation(rng)
+    moved = contacts.replace(contacts.points @ R.T, contacts.normals @ R.T)
+    strict = Tolerances(strict=True)
+    value = solve_margin(contacts, strict).value
+    assert solve_margin(moved, strict).value == pytest.approx(value, rel=1e-9)
+    monkeypatch.setattr(clarabel_adapter, "RETRIES", ())
+    with pytest.raises(SolverError, match="fc_margin: Clarabel stopped with status AlmostSolved"):
+        solve_margin(moved, strict)  # without the retry: the case is still the one it was

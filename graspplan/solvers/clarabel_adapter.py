@@ -243,18 +243,53 @@ class ConicProblem:
         self.settings = settings(tolerance)
 
     def solve(self) -> ConicSolution:
-        """Solve once with the current data; the status is mapped, never judged here."""
+        """Solve with the current data; the status is mapped, never judged here. A solve that
+        ends ``AlmostSolved`` (Clarabel met only its reduced tolerances) is tried again with each
+        of :data:`RETRIES` in turn, and the first that ends ``Solved`` is returned; where none
+        does, the first solve is (``OPTIMAL_INACCURATE``)."""
+        solution = self._solve_once()
+        if str(solution.status) != "AlmostSolved":
+            return self._solution(solution)
+        for changes in RETRIES:
+            kept = {name: getattr(self.settings, name) for name in changes}
+            try:
+                for name, value in changes.items():
+                    setattr(self.settings, name, value)
+                retried = self._solve_once()
+            finally:
+                for name, value in kept.items():
+                    setattr(self.settings, name, value)
+            if str(retried.status) == "Solved":
+                return self._solution(retried)
+        return self._solution(solution)
+
+    def _solve_once(self):
         import clarabel
 
         try:
-            solution = clarabel.DefaultSolver(self.P, self.q, self.A, self.b, self.cones, self.settings).solve()
+            return clarabel.DefaultSolver(self.P, self.q, self.A, self.b, self.cones, self.settings).solve()
         except BaseException as error:  # a Rust panic arrives as pyo3's PanicException (a BaseException)
             if type(error).__name__ != "PanicException":
                 raise
             raise SolverError(f"Clarabel failed: {error}") from None
+
+    @staticmethod
+    def _solution(solution) -> ConicSolution:
         raw = str(solution.status)
         return ConicSolution(status_of(raw), raw, np.asarray(solution.x, dtype=float),
                              np.asarray(solution.z, dtype=float), int(solution.iterations))
+
+
+#: Clarabel settings tried, in order, on a problem whose solve ended ``AlmostSolved``. On 24,000
+#: random margin problems (3-6 FPC, PCWF and SFCE contacts on ellipsoids, each also rotated) 9
+#: ended so at the default 1e-10 tolerance (among them an ordinary 4-contact grasp that only a
+#: rotation made inaccurate); the first retry, a tighter iterative refinement of each Newton
+#: step's linear solve, solved all 9. Set as a default instead, it left 4 others inaccurate, so it
+#: is a retry; the second (no equilibration) solved the 9 too.
+RETRIES = (
+    {"iterative_refinement_reltol": 1e-14, "iterative_refinement_abstol": 1e-14},
+    {"equilibrate_enable": False},
+)
 
 
 def solve(q, A, b, kinds, sizes, P=None, tolerance: float | None = None) -> ConicSolution:
