@@ -13,6 +13,25 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ["GRASPPLAN_STRICT"] = "1"
 
 
+def pytest_sessionstart(session):
+    """In the controlling process, before the xdist workers start (their plugin's hook runs last):
+    compile the kernels that numba's cache lacks (a fresh clone: all of them), their two groups in
+    parallel processes (:func:`graspplan.quality.compiling.compile_kernels`). Otherwise each xdist
+    worker, and each graspplan process a test starts, compiles the same kernels at once: on 2 cores
+    a cold cache took the suite from about 3 to 5.5 minutes."""
+    config = session.config
+    if hasattr(config, "workerinput"):  # an xdist worker: the controller has done it
+        return
+    from graspplan.quality.compiling import compile_kernels
+
+    seconds = compile_kernels()
+    if seconds:
+        line = f"graspplan: compiled the kernels ahead (cold cache): {', '.join(f'{g} {s} s' for g, s in seconds.items())}"
+        reporter = config.pluginmanager.get_plugin("terminalreporter")
+        if reporter is not None:
+            reporter.write_line(line)
+
+
 def central_difference(function, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
     """Central finite-difference gradient of a scalar function of an array."""
     x = np.asarray(x, dtype=float)

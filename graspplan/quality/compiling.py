@@ -4,10 +4,11 @@ The worst-direction search of the epsilons has two implementations that the test
 the numba kernels (L1 and LINF: :mod:`graspplan.quality.epsilon.kernels`, with the conic solver of
 :mod:`graspplan.solvers.conic_kernels`; L2 with FPC and PCWF contacts:
 :mod:`graspplan.quality.epsilon.l2_kernels`) and the numpy and Clarabel reference path. The kernels
-are 2-3 times (L2: 10 times) faster per search but take about 45 s to compile on a 2-core machine, once:
-numba caches them on disk (beside the package, in ``__pycache__``; where that folder is not
-writable, in the per-user cache directory, ``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``; or
-in ``$NUMBA_CACHE_DIR`` when that is set).
+are 2-3 times (L2: 10 times) faster per search but take about 50 s of CPU to compile, once (the
+command line compiles them ahead, in two groups in parallel processes: about 30 s on 2 cores; see
+:func:`compile_kernels`): numba caches them on disk (beside the package, in ``__pycache__``;
+where that folder is not writable, in the per-user cache directory, ``$XDG_CACHE_HOME/numba`` or
+``~/.cache/numba``; or in ``$NUMBA_CACHE_DIR`` when that is set).
 
 A job runs the kernels when its quality function is one that has them (the epsilons, g1 and
 g2: their flows evaluate the worst direction hundreds of times); every other job (the simplified
@@ -74,3 +75,116 @@ def cache_directory(module=None, name: str = "refine") -> str | None:
 
 #: what the command line says once before a cold compile (it takes more than a few seconds)
 COMPILING = "compiling kernels, one time (about {seconds} s on 2 cores; cached in {where})"
+
+
+# -- compiling ahead, in parallel ----------------------------------------------------------------
+#: the compiled kernels in two groups of about equal compile time (27-32 s each, side by side on
+#: a 2-core machine, with the numba of constraints.txt), each compiled by :func:`compile_group` in
+#: its own process, so that a cold cache fills in the time of the longer group instead of the sum
+#: of all (about 50 s in one process); per group, the (module, dispatcher names) whose cache
+#: entries say that it is compiled
+GROUPS = {
+    # the L1 / LINF tangent-plane refinement (with the conic solver it calls), the servo loop
+    "refine": (("graspplan.quality.epsilon.kernels", ("refine",)), ("graspplan.servo.compiled", ("servo_loop",))),
+    # the L1 Newton polish and batch values, the L2 search and polish, the facet enumeration
+    "others": (
+        ("graspplan.quality.epsilon.kernels", ("polish", "support_values")),
+        ("graspplan.quality.epsilon.l2_kernels", ("l2_values", "l2_search", "l2_refine")),
+        ("graspplan.quality.epsilon.polygon_kernels", ("enumerate_facets",)),
+    ),
+}
+
+
+def group_cached(group: str) -> bool:
+    """Whether every kernel of ``group`` (a key of :data:`GROUPS`) loads from numba's cache."""
+    import importlib
+
+    return all(
+        _dispatcher_cached(getattr(importlib.import_module(module), name)) for module, names in GROUPS[group] for name in names
+    )
+
+
+def _warm_up_grasp(model: str = "pcwf"):
+    """Three contacts 120 degrees apart on the unit sphere's equator, mu 0.5: force closure."""
+    import numpy as np
+
+    from ..contacts import ContactSet
+
+    angles = np.array([0.0, 2.0 * np.pi / 3.0, -2.0 * np.pi / 3.0])
+    points = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(3)])
+    return ContactSet.uniform(points, points, model, 0.5)
+
+
+def compile_group(group: str) -> None:
+    """Compile (or load from the cache) the kernels of ``group`` in this process, by small real
+    computations through the functions the jobs call, so that each kernel compiles for the
+    argument types the jobs pass. What the computations return is dropped."""
+    import numpy as np
+
+    from .epsilon import worst_direction as search
+    from .epsilon.support_function import Budget, SupportFunction
+
+    grasp = _warm_up_grasp()
+    l1 = SupportFunction(grasp, Budget.L1)
+    direction = search.seed_directions(l1)[0]
+    if group == "refine":
+        search.refine(l1, direction, polish=False)
+        from ..servo.run import run_servo
+        from ..spec.job import parse_job
+
+        finger = {"finger": [0.0, 0.0], "angle": 0.0}
+        job = {
+            "name": "compile-servo", "object": {"sphere": {"radius": 1.0}}, "quality": "simplified_analytic_center",
+            "contacts": {"count": 2, "model": "sfce", "mu": 0.5, "torsion_mu": 0.1},
+            "servo": {"fingertip_radius": 0.2, "fingers": [dict(finger, object=[0.0, 1.6]), dict(finger, object=[0.0, -1.6])],
+                      "motion": {"twist": [0.0, 0.0, 0.1, 0.0, 0.0, 0.0], "duration": 0.01}, "gain": 0.5, "time_step": 0.001, "record_every": 1},
+        }  # fmt: skip
+        run_servo(parse_job(job))
+    elif group == "others":
+        search._values(l1, np.ascontiguousarray(search.seed_directions(l1)[:4]))
+        value, force = l1.support(direction)
+        search._newton_polish(l1, value, direction, force, 0)
+        search.worst_direction(SupportFunction(grasp, Budget.L2))
+        from .epsilon.inscribed import inscribed_polytope
+
+        inscribed_polytope(grasp, 8, compiled=True)
+    else:
+        raise ValueError(f"no kernel group {group!r}; the groups are {', '.join(GROUPS)}")
+
+
+def compile_kernels(processes: int | None = None) -> dict:
+    """Compile every kernel group that numba's cache lacks, the groups in parallel processes (at
+    most ``processes``, default: the usable cores): a cold cache then fills in about the time of
+    one group. Returns ``{group: seconds}`` of the groups compiled (an empty dict when every one
+    is cached).
+
+    Raises
+    ------
+    RuntimeError
+        A group's process failed (its last line of error output is in the message).
+    """
+    import os
+    import subprocess
+    import sys
+    import time
+
+    cold = [group for group in GROUPS if not group_cached(group)]
+    if processes is None:
+        processes = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    seconds = {}
+    for first in range(0, len(cold), max(1, processes)):
+        began = time.perf_counter()
+        running = {
+            group: subprocess.Popen(
+                [sys.executable, "-c", f"from graspplan.quality.compiling import compile_group; compile_group({group!r})"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+            )  # fmt: skip
+            for group in cold[first : first + max(1, processes)]
+        }
+        for group, process in running.items():
+            _, errors = process.communicate()
+            if process.returncode != 0:
+                last = (errors.strip().splitlines() or ["(no error output)"])[-1]
+                raise RuntimeError(f"compiling the kernel group {group!r} failed: {last}")
+            seconds[group] = round(time.perf_counter() - began, 1)
+    return seconds
