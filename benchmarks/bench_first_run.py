@@ -12,7 +12,11 @@ the warm runs. Side by side in the same run:
   warm should be equal;
 - paper Example 2 (``max_normal_force``): its flows run the compiled worst-direction search, so
   its cold run pays the one-time compile that its warm runs do not;
-- the servo job (``configs/servo_three_fingers.yaml``, ``graspplan servo``): the compiled time loop.
+- the servo job (``configs/servo_three_fingers.yaml``, ``graspplan servo``): the compiled time loop;
+- Example 2 again, the process pinned to one core: the job then compiles its kernels itself, one
+  after the other, as every job did before the compile ahead (``graspplan.jobs.compile_ahead``
+  compiles the two kernel groups in parallel processes where two cores are usable). Example 2 is
+  one start in one process, so the pin changes nothing else: the baseline in the same run.
 """
 
 from __future__ import annotations
@@ -31,17 +35,24 @@ JOBS = (
     ("main job (Example 5)", "optimize", "configs/example5_symmetric.yaml"),
     ("Example 2 (g2, kernels)", "optimize", "configs/example2_max_normal_force.yaml"),
     ("servo, three fingers", "servo", "configs/servo_three_fingers.yaml"),
+    ("Example 2, one core", "optimize", "configs/example2_max_normal_force.yaml"),
 )
+#: the jobs run pinned to one core (where the platform can pin a process)
+ONE_CORE = {"Example 2, one core"}
 
 
-def timed(command: str, config: str, cache: Path, out: Path) -> tuple[float, float, str]:
+def _one_core() -> None:
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+
+def timed(command: str, config: str, cache: Path, out: Path, pinned: bool = False) -> tuple[float, float, str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
     env["NUMBA_CACHE_DIR"] = str(cache)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     began = time.perf_counter()
     done = subprocess.run(
         [sys.executable, "-c", "from graspplan.cli.main import main; main()", command, str(ROOT / config), "-o", str(out)],
-        env=env, capture_output=True, text=True, cwd=ROOT,
+        env=env, capture_output=True, text=True, cwd=ROOT, preexec_fn=_one_core if pinned else None,
     )  # fmt: skip
     wall = time.perf_counter() - began
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -58,11 +69,14 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{'job':26s} {'cold wall':>10s} {'cold CPU':>9s} {'warm wall':>10s} {'warm CPU':>9s} {'cold/warm':>9s}  stderr (cold)")
     with tempfile.TemporaryDirectory() as folder:
-        for label, command, config in JOBS:
-            cache = Path(folder) / f"cache-{command}-{Path(config).stem}"
+        for index, (label, command, config) in enumerate(JOBS):
+            cache = Path(folder) / f"cache-{index}"  # each row its own cold cache
             out = Path(folder) / f"{Path(config).stem}.json"
-            cold_wall, cold_cpu, notice = timed(command, config, cache, out)
-            warm = [timed(command, config, cache, out) for _ in range(args.repeats)]
+            pinned = label in ONE_CORE and hasattr(os, "sched_setaffinity")
+            if label in ONE_CORE and not pinned:
+                continue
+            cold_wall, cold_cpu, notice = timed(command, config, cache, out, pinned)
+            warm = [timed(command, config, cache, out, pinned) for _ in range(args.repeats)]
             warm_wall, warm_cpu, _ = min(warm)
             print(f"{label:26s} {cold_wall:9.1f}s {cold_cpu:8.1f}s {warm_wall:9.1f}s {warm_cpu:8.1f}s {cold_wall / warm_wall:9.1f}  {notice}")
 

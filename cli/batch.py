@@ -16,20 +16,31 @@ from .reporting import Reporter
 INTERRUPTED = 130
 
 
-def _announce_kernels(files, reporter) -> None:
+def _announce_kernels(files, reporter, ahead: bool = True) -> None:
     """Once, before a batch one of whose jobs will compile kernels not cached yet (reading the job
-    files is cheap; one that cannot be read is left to the batch, which reports it as failed)."""
+    files is cheap; one that cannot be read is left to the batch, which reports it as failed);
+    then those kernels compiled ahead on the usable cores (:func:`graspplan.jobs.compile_ahead`),
+    so that the pool's workers load them instead of each compiling them at once (with ``ahead``;
+    the caller says no for a cluster at a scheduler address, whose workers have caches of their
+    own, and when no job is to run)."""
     from graspplan.errors import GraspplanError
-    from graspplan.jobs import compile_notice
+    from graspplan.jobs import compile_ahead, compile_notice
     from graspplan.spec import load_job
 
     for file in files:
         try:
-            notice = compile_notice(load_job(file))
+            job = load_job(file)
+            notice = compile_notice(job)
         except (GraspplanError, OSError, ValueError):
             continue
         if notice:
             reporter.note(f"graspplan batch: {notice}")
+            if not ahead:
+                return
+            try:
+                compile_ahead(job)
+            except (RuntimeError, OSError) as error:
+                reporter.note(f"graspplan batch: compiling ahead failed ({error}); each job compiles its kernels itself")
             return
 
 
@@ -69,7 +80,7 @@ def batch(
             def update(state):
                 if not announced:  # the output folder is claimed and the jobs read: say it before any runs
                     announced.append(True)
-                    _announce_kernels(files, reporter)
+                    _announce_kernels(files, reporter, ahead=scheduler is None and state.total > 0)
                     if state.skipped:
                         bar.label = f"jobs ({state.skipped} skipped)"
                 bar.update(state.finished, f"{state.failed} failed" if state.failed else "", total=state.total)

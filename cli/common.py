@@ -90,12 +90,18 @@ def emit(text: str, output: Path | None) -> None:
 
 def announce_compiling(spec, reporter) -> None:
     """One line on stderr before a job compiles kernels that are not cached yet (about half a
-    minute, once per installation); nothing when they are cached, the job needs none, or quiet."""
-    from graspplan.jobs import compile_notice
+    minute, once per installation), then those kernels compiled ahead on the usable cores
+    (:func:`graspplan.jobs.compile_ahead`); nothing when they are cached, the job needs none, or
+    (the line) quiet. Where compiling ahead fails, the job compiles them itself, as before."""
+    from graspplan.jobs import compile_ahead, compile_notice
 
     message = compile_notice(spec)
     if message:
         reporter.note(f"graspplan: {message}")
+        try:
+            compile_ahead(spec)
+        except (RuntimeError, OSError) as error:
+            reporter.note(f"graspplan: compiling ahead failed ({error}); the job compiles its kernels itself")
 
 
 #: the ``--quiet`` option every command takes

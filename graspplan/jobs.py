@@ -166,9 +166,10 @@ def runner_for(kind: str, file: str) -> Runner:
         raise SpecError(file, kind, f"this version of graspplan has no runner for {kind} jobs") from None
 
 
-#: seconds a cold compile of each kind's kernels takes on an idle 2-core machine
-#: (``benchmarks/bench_first_run.py`` measures them)
-COMPILE_SECONDS = {"optimize": 45, "fixture": 45, "servo": 10, "gripper": 45, "fingers": 45}
+#: seconds a cold compile of each kind's kernels takes on a 2-core machine, compiled ahead
+#: (:func:`compile_ahead`; about 50 s where one core is usable); ``benchmarks/bench_first_run.py``
+#: measures them
+COMPILE_SECONDS = {"optimize": 30, "fixture": 30, "servo": 10, "gripper": 30, "fingers": 30}
 
 
 def compile_notice(job: Job) -> str | None:
@@ -189,3 +190,20 @@ def compile_notice(job: Job) -> str | None:
     if not uses_kernels(job.quality) or kernels_cached():
         return None
     return COMPILING.format(seconds=COMPILE_SECONDS["optimize"], where=cache_directory())
+
+
+def compile_ahead(job: Job) -> dict:
+    """Before ``job`` runs: compile the worst-direction kernels it would compile on first use, in
+    parallel processes (:func:`graspplan.quality.compiling.compile_kernels`), so that a cold cache
+    fills in about the time of the longer of two groups instead of their sum; the job then loads
+    them from the cache. Returns ``{group: seconds}``, or an empty dict where there is nothing to
+    gain: the job runs none of these kernels (servo jobs compile their loop alone, about 10 s),
+    they are cached, or one core is usable."""
+    if job.servo is not None:
+        return {}
+    from .multistart import default_workers
+    from .quality.compiling import compile_kernels, kernels_cached, uses_kernels
+
+    if not uses_kernels(job.quality) or kernels_cached() or default_workers() < 2:
+        return {}
+    return compile_kernels()

@@ -1,5 +1,5 @@
 """Compiling the kernels ahead, their groups in parallel processes: what the groups compile is
-what the jobs run, and a failure names its group."""
+what the jobs run, a failure names its group, and the command line says so and goes on."""
 
 from __future__ import annotations
 
@@ -9,8 +9,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
 
+from graspplan.cli.main import app
+from graspplan.jobs import compile_ahead
 from graspplan.quality import compiling
+from graspplan.spec import load_job
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -72,3 +76,72 @@ def test_a_group_whose_process_fails_is_named_with_its_last_error_line(monkeypat
     monkeypatch.setattr(compiling, "group_cached", lambda group: False)
     with pytest.raises(RuntimeError, match=r"compiling the kernel group 'nope' failed: ValueError: no kernel group 'nope'"):
         compiling.compile_kernels(processes=2)
+
+
+def test_only_kernel_jobs_compile_ahead_and_only_what_is_cold(monkeypatch):
+    calls = []
+    monkeypatch.setattr(compiling, "compile_kernels", lambda *args, **kwargs: calls.append(1) or {"refine": 1.0})
+    monkeypatch.setattr(compiling, "kernels_cached", lambda *args, **kwargs: False)
+    monkeypatch.setattr("graspplan.multistart.default_workers", lambda: 2)
+    assert compile_ahead(load_job(ROOT / "configs" / "example2_max_normal_force.yaml")) == {"refine": 1.0}
+    assert compile_ahead(load_job(ROOT / "configs" / "example5_symmetric.yaml")) == {}  # g3: no kernels
+    assert compile_ahead(load_job(ROOT / "configs" / "servo_two_fingers.yaml")) == {}  # its own loop, 10 s
+    monkeypatch.setattr("graspplan.multistart.default_workers", lambda: 1)
+    assert compile_ahead(load_job(ROOT / "configs" / "example2_max_normal_force.yaml")) == {}  # one core: no gain
+    monkeypatch.setattr("graspplan.multistart.default_workers", lambda: 2)
+    monkeypatch.setattr(compiling, "kernels_cached", lambda *args, **kwargs: True)
+    assert compile_ahead(load_job(ROOT / "configs" / "example2_max_normal_force.yaml")) == {}
+    assert len(calls) == 1
+
+
+def test_a_failed_compile_ahead_is_one_note_and_the_job_runs(tmp_path, monkeypatch):
+    monkeypatch.setattr(compiling, "kernels_cached", lambda *args, **kwargs: False)
+
+    def failing(job):
+        raise RuntimeError("compiling the kernel group 'refine' failed: MemoryError")
+
+    monkeypatch.setattr("graspplan.jobs.compile_ahead", failing)
+    out = tmp_path / "out.json"
+    result = CliRunner().invoke(app, ["optimize", str(ROOT / "configs" / "example2_max_normal_force.yaml"), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    notes = [line for line in result.stderr.splitlines() if "compiling ahead failed" in line]
+    assert notes == ["graspplan: compiling ahead failed (compiling the kernel group 'refine' failed: MemoryError); the job compiles its kernels itself"]
+    assert json.loads(out.read_text())["grasps"]
+
+
+def test_batch_compiles_ahead_once_before_its_jobs_and_not_when_every_job_is_up_to_date(tmp_path, monkeypatch):
+    monkeypatch.setattr(compiling, "kernels_cached", lambda *args, **kwargs: False)
+    calls = []
+    monkeypatch.setattr("graspplan.jobs.compile_ahead", lambda job: calls.append(job.name) or {})
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.yaml").write_text(
+            f"name: {name}\nobject: {{sphere: {{radius: 1.0}}}}\ncontacts: {{count: 3, model: pcwf, mu: 0.5}}\n"
+            "quality: epsilon_l1\nsearch: {starts: 1, seed: 0, max_iterations: 2}\n"
+        )
+    command = ["batch", str(tmp_path / "a.yaml"), str(tmp_path / "b.yaml"), "-o", str(tmp_path / "out"), "--workers", "1"]
+    result = CliRunner().invoke(app, command)
+    assert result.exit_code == 0, result.stderr
+    assert calls == ["a"]  # once, for the first job that compiles; both then load the kernels
+    result = CliRunner().invoke(app, command)  # both results up to date: nothing runs
+    assert result.exit_code == 0, result.stderr
+    assert calls == ["a"]
+
+
+def test_a_batch_on_a_scheduler_address_does_not_compile_here(monkeypatch):
+    """Its workers are other processes, often other machines, with caches of their own: the
+    notice is said, nothing is compiled here."""
+    from graspplan.cli.batch import _announce_kernels
+
+    monkeypatch.setattr(compiling, "kernels_cached", lambda *args, **kwargs: False)
+    calls, notes = [], []
+    monkeypatch.setattr("graspplan.jobs.compile_ahead", lambda job: calls.append(job.name) or {})
+
+    class Notes:
+        def note(self, text):
+            notes.append(text)
+
+    job = str(ROOT / "configs" / "example2_max_normal_force.yaml")
+    _announce_kernels([job], Notes(), ahead=False)
+    assert calls == [] and len(notes) == 1 and "compiling kernels, one time" in notes[0]
+    _announce_kernels([job], Notes(), ahead=True)
+    assert len(calls) == 1 and len(notes) == 2
