@@ -71,11 +71,16 @@ def test_an_unknown_group_is_refused():
 
 
 def test_a_group_whose_process_fails_is_named_with_its_last_error_line(monkeypatch):
-    """The group's process is a real one: here it is asked for a group it does not know."""
-    monkeypatch.setattr(compiling, "GROUPS", {"nope": ()})
+    """The groups' processes are real ones: here they are asked for groups they do not know. Both
+    are waited for, and both are named."""
+    monkeypatch.setattr(compiling, "GROUPS", {"nope": (), "nada": ()})
     monkeypatch.setattr(compiling, "group_cached", lambda group: False)
-    with pytest.raises(RuntimeError, match=r"compiling the kernel group 'nope' failed: ValueError: no kernel group 'nope'"):
+    with pytest.raises(RuntimeError) as raised:
         compiling.compile_kernels(processes=2)
+    assert str(raised.value) == (
+        "compiling the kernel group 'nope' failed: ValueError: no kernel group 'nope'; the groups are refine, others; "
+        "compiling the kernel group 'nada' failed: ValueError: no kernel group 'nada'; the groups are refine, others"
+    )
 
 
 def test_only_kernel_jobs_compile_ahead_and_only_what_is_cold(monkeypatch):

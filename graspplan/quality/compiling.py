@@ -181,10 +181,13 @@ def compile_kernels(processes: int | None = None) -> dict:
             )  # fmt: skip
             for group in cold[first : first + max(1, processes)]
         }
-        for group, process in running.items():
+        failed = []
+        for group, process in running.items():  # every process is waited for, failed or not
             _, errors = process.communicate()
             if process.returncode != 0:
-                last = (errors.strip().splitlines() or ["(no error output)"])[-1]
-                raise RuntimeError(f"compiling the kernel group {group!r} failed: {last}")
-            seconds[group] = round(time.perf_counter() - began, 1)
+                failed.append((group, (errors.strip().splitlines() or ["(no error output)"])[-1]))
+            else:
+                seconds[group] = round(time.perf_counter() - began, 1)
+        if failed:
+            raise RuntimeError("; ".join(f"compiling the kernel group {group!r} failed: {last}" for group, last in failed))
     return seconds

@@ -93,9 +93,9 @@ class SupportFunction:
         codes = [model.behaviour.l2_kernel_code for model in contacts.models] if self.compiled and self.budget is Budget.L2 else [None]
         if all(code is not None for code in codes):
             codes = np.array(codes, dtype=np.int64)
-            # fresh (writable) copies: numba compiles a kernel once per argument type, and a
+            # fresh (writable) copies: numba compiles a kernel once per argument types, and a
             # checked ContactSet's mu is read-only where a flow's trusted one is not, which
-            # compiled every L2 kernel twice in a job
+            # compiled every L2 kernel twice in a process that saw both (the test suite's did)
             self.l2_kernel_arguments = (
                 self.G, np.ascontiguousarray(nu), np.array(contacts.mu, dtype=float), codes, np.array(offsets, dtype=np.int64)
             )
