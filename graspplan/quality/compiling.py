@@ -163,14 +163,15 @@ def compile_kernels(processes: int | None = None) -> dict:
     RuntimeError
         A group's process failed (its last line of error output is in the message).
     """
-    import os
     import subprocess
     import sys
     import time
 
+    from ..multistart import default_workers
+
     cold = [group for group in GROUPS if not group_cached(group)]
     if processes is None:
-        processes = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+        processes = default_workers()
     seconds = {}
     for first in range(0, len(cold), max(1, processes)):
         began = time.perf_counter()
