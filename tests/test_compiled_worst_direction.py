@@ -212,3 +212,119 @@ def test_bracket_search_from_facets_recovers_a_missed_minimum(rng):
     assert interval.upper == pytest.approx(best.value, rel=1e-9)
     assert interval.lower <= interval.upper
     assert interval.worst.value == interval.upper
+
+
+def _example2_start_support():
+    """The support function of the paper's Example 2 start (three PCWF contacts, mu 1.5, on the
+    ellipsoid 1 x 1 x 3), built from its job file."""
+    from pathlib import Path
+
+    from graspplan.problem import build_problem, initial_sample
+    from graspplan.spec import load_job
+
+    job = load_job(Path(__file__).resolve().parents[1] / "configs" / "example2_max_normal_force.yaml")
+    problem = build_problem(job)
+    return SupportFunction(problem.contacts(initial_sample(job, problem.surface)), "l1")
+
+
+def _cone_violation(v, kinds, sizes):
+    """How far v lies outside the cone product past its equations (0 inside or on it)."""
+    worst, row = 0.0, 0
+    for kind, size in zip(kinds, sizes):
+        block = v[row : row + size]
+        if kind == conic_kernels.NONNEG:
+            worst = max(worst, -block.min())
+        elif kind == conic_kernels.SOC:
+            worst = max(worst, np.linalg.norm(block[1:]) - block[0])
+        row += size
+    return worst
+
+
+def _tangent_plane_program(support, d):
+    data = wd.plane_data(support)
+    A = data.A.copy()
+    A[0, :6] = d
+    start = np.zeros(A.shape[1])
+    compiled.plane_start(support.a, support.M, d, A.shape[1] - 6, start)
+    return data, A, start
+
+
+def test_stalled_tangent_plane_solves_return_their_almost_solved_iterate(monkeypatch):
+    """At the paper's Example 2 start some seeds' tangent-plane programs stall: the normal
+    equations' accuracy runs out with the strict residuals not met, and the steps shrink to
+    nothing. Such a solve returns its best iterate within ALMOST_FEASIBILITY (ALMOST_SOLVED),
+    which is Clarabel's optimum to the gap tolerance; before, it ran to MAX_IPM and the search
+    fell back to the reference path from its seed. The whole search now stays compiled."""
+    support = _example2_start_support()
+    almost, failed = [], 0
+    seeds = wd.seed_directions(support)
+    for d in seeds:
+        data, A, start = _tangent_plane_program(support, d)
+        status, x, z, iterations = conic_kernels.conic_solve(data.q, A, data.b, data.kinds, data.sizes, start, wd.COMPILED_GAP)
+        failed += status not in (conic_kernels.SOLVED, conic_kernels.ALMOST_SOLVED)
+        if status == conic_kernels.ALMOST_SOLVED:
+            almost.append(d)
+            direction, _ = wd.tangent_plane_step(support, d)
+            reference = support.values(direction[None])[0] / (d @ direction)
+            assert data.q @ x == pytest.approx(reference, rel=1e-5, abs=1e-9)
+            s = data.b - A @ x
+            assert abs(s[0]) < 1e-9 and _cone_violation(s, data.kinds, data.sizes) < 1e-9
+            assert _cone_violation(z, data.kinds, data.sizes) < 1e-9
+            assert np.abs(data.q + A.T @ z).max() <= conic_kernels.ALMOST_FEASIBILITY * (1 + np.linalg.norm(data.q))
+            assert s[1:] @ z[1:] <= wd.COMPILED_GAP * abs(data.q @ x) + conic_kernels.ABSOLUTE_GAP
+    assert almost, "no seed's program stalled: the test no longer reaches ALMOST_SOLVED"
+    # (a few seeds far from the minimum, h(d) ~ 1 against r ~ 6e-4, still end at MAX_IPM without
+    # an iterate within the gap tolerance: 10 of 440 when this was written; the search refines
+    # only the best screened seeds)
+    assert failed < 0.05 * len(seeds)
+    # without the almost-solved iterate (the solver's Python code, the constant patched) the
+    # first stalled solve ends as it did before
+    monkeypatch.setattr(conic_kernels, "ALMOST_FEASIBILITY", 0.0)
+    data, A, start = _tangent_plane_program(support, almost[0])
+    status = conic_kernels.conic_solve.py_func(data.q, A, data.b, data.kinds, data.sizes, start, wd.COMPILED_GAP)[0]
+    assert status in (conic_kernels.MAX_ITERATIONS, conic_kernels.NUMERICAL)
+    monkeypatch.undo()
+    calls = []
+    reference_refine = wd.refine_reference
+    monkeypatch.setattr(wd, "refine_reference", lambda *args, **kwargs: calls.append(1) or reference_refine(*args, **kwargs))
+    found = wd.worst_direction(support)
+    assert calls == []
+    monkeypatch.setattr(wd, "COMPILED", False)
+    assert found.value == pytest.approx(wd.worst_direction(_example2_start_support()).value, rel=1e-9)
+
+
+#: a grasp of Example 2's 12-start flows (three PCWF contacts, mu 1.5, torque scale 1) and a
+#: direction where the compiled tangent-plane steps stopped (a step's decrease below 1e-10 of h)
+#: 3.3e-5 of h above the minimum of a flat valley, 0.06 rad away, with the last step's multipliers
+FLAT_VALLEY = {
+    "points": [[-0.9861137212779871, -0.105032515666081, 0.3859159160247352], [0.4258982225138223, -0.894807678647557, 0.4017079793039128],
+               [0.48581696078489595, 0.8740601411983092, -0.002598391630155455]],
+    "normals": [[-0.9934472174273633, -0.10581361781746194, 0.04319843133968158], [0.4293332583406951, -0.9020246527315834, 0.044994212372575844],
+                [0.48581712276328665, 0.8740604326225831, -0.00028871027738852764]],
+    "direction": [0.33981786989223906, 0.5614069582430654, 0.21967748395788275, 0.6325505339161658, -0.3477634011451924, 0.005318312364461079],
+    "lam": [0.2820447505745052, 0.29230296083151963, 0.425652280565785],
+}  # fmt: skip
+
+
+def test_polish_reaches_the_minimum_of_a_flat_valley():
+    """The Newton polish may move the direction up to POLISH_RADIUS (0.1 rad): in a flat valley
+    the tangent-plane steps (compiled, and Clarabel's) crawl and stop short, and the polish,
+    which went 0.06 rad here, is what reaches the minimum; a polish capped at 1e-3 rad failed
+    and sent the search to the reference path, which stopped above it."""
+    from graspplan.contacts import ContactSet
+
+    contacts = ContactSet.uniform(np.array(FLAT_VALLEY["points"]), np.array(FLAT_VALLEY["normals"]), "pcwf", mu=1.5, torque_scale=1.0)
+    support = SupportFunction(contacts, "l1")
+    start = np.array(FLAT_VALLEY["direction"])
+    value = support.values(start[None])[0]
+    code, direction, h, lam, u = compiled.polish(support.a, support.M, wd.kernel_data(support).rows, start, np.array(FLAT_VALLEY["lam"]))
+    assert code == 1
+    assert 1e-3 < np.linalg.norm(direction - start) <= compiled.POLISH_RADIUS
+    assert h < value * (1 - 1e-5)
+    assert h == pytest.approx(support.values(direction[None])[0], rel=1e-14)
+    # a local minimum: Clarabel's steps from it do not go lower; from the stalled start they end above it
+    assert wd.refine_reference(support, direction)[0] >= h * (1 - 1e-9)
+    assert wd.refine_reference(support, start)[0] >= h * (1 - 1e-9)
+    # and the search that meets this start polishes it there, without reference steps
+    polished = wd._polished(support, value, start, np.zeros(contacts.offsets[-1]), 0)
+    assert polished[0] <= h * (1 + 1e-12)

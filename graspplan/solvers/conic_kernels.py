@@ -20,8 +20,11 @@ of about 1e-6 (``worst_direction.COMPILED_GAP``), which the tangent-plane iterat
 :func:`graspplan.quality.epsilon.kernels.polish` then solves the L1 minimiser's optimality
 conditions by Newton's method to rounding.
 
-Statuses are the kernels' own int codes (``SOLVED``, ``MAX_ITERATIONS``, ``NUMERICAL``): compiled
-callers branch on them; they never reach a result file.
+Statuses are the kernels' own int codes (``SOLVED``, ``ALMOST_SOLVED``, ``MAX_ITERATIONS``,
+``NUMERICAL``): compiled callers branch on them; they never reach a result file. ``ALMOST_SOLVED``
+is Clarabel's "almost solved": where the strict residuals are not reached (the normal equations'
+accuracy runs out near a degenerate optimum, and the steps shrink to nothing), the iterate with the
+smallest residuals among those within ``ALMOST_FEASIBILITY`` and the gap tolerance is returned.
 """
 
 
@@ -32,13 +35,15 @@ import numpy as np
 
 from .conic_form import NONNEG, SOC, ZERO
 
-__all__ = ["ZERO", "NONNEG", "SOC", "SOLVED", "MAX_ITERATIONS", "NUMERICAL", "conic_solve"]
+__all__ = ["ZERO", "NONNEG", "SOC", "SOLVED", "ALMOST_SOLVED", "MAX_ITERATIONS", "NUMERICAL", "conic_solve"]
 
-SOLVED, MAX_ITERATIONS, NUMERICAL = 0, 1, 2
+SOLVED, MAX_ITERATIONS, NUMERICAL, ALMOST_SOLVED = 0, 1, 2, 3
 MAX_IPM = 60
 STEP_SHARE = 0.99  # share of the step to the cone boundary taken
 FEASIBILITY = 1e-8  # relative primal and dual residuals accepted
 ABSOLUTE_GAP = 1e-14  # duality gap accepted whatever the objective (optimum 0 outside force closure)
+ALMOST_FEASIBILITY = 1e-6  # relative residuals of an ALMOST_SOLVED iterate
+STALLED_STEP = 1e-2  # a step shorter than this, with an ALMOST_SOLVED iterate in hand, ends the solve
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -390,7 +395,8 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
     Returns
     -------
     status : int
-        SOLVED, MAX_ITERATIONS or NUMERICAL.
+        SOLVED, ALMOST_SOLVED (the best iterate within ``ALMOST_FEASIBILITY``, where the strict
+        residuals were not reached), MAX_ITERATIONS or NUMERICAL.
     x : (n,) float
     z : (rows,) float
         Dual variables (Clarabel's sign convention: ``q + A^T z = 0``, equations included).
@@ -470,6 +476,10 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
     norm_b = 0.0
     for r in range(rows):
         norm_b = max(norm_b, abs(b[r]))
+    # the best iterate within the gap tolerance and ALMOST_FEASIBILITY (its residual, relative)
+    almost_x = np.zeros(n)
+    almost_z = np.zeros(rows)
+    almost_residual = np.inf
     for iteration in range(MAX_IPM):
         # residuals
         for c in range(n):
@@ -501,6 +511,12 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
             z_out[equations:] = z
             z_out[:equations] = y
             return SOLVED, x, z_out, iteration
+        residual = max(dual_residual / (1.0 + norm_q), primal_residual / (1.0 + norm_b))
+        if gap <= tol * abs(primal) + ABSOLUTE_GAP and residual <= ALMOST_FEASIBILITY and residual < almost_residual:
+            almost_residual = residual
+            almost_x[:] = x
+            almost_z[equations:] = z
+            almost_z[:equations] = y
         mu = gap / degree
         _scaling(s, z, cone_kinds, cone_sizes, inverse_square, lam, w_bar, eta)
         # H = K^T W^-2 K
@@ -515,6 +531,8 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
             for f in range(equations):
                 system[n + e, n + f] = 0.0
         if not _lu(system, pivots):
+            if almost_residual <= ALMOST_FEASIBILITY:
+                return ALMOST_SOLVED, almost_x, almost_z, iteration
             return NUMERICAL, x, z_out, iteration
         # affine (predictor) direction: r_comp = -lam o lam
         _jordan_product(lam, lam, cone_kinds, cone_sizes, r_comp)
@@ -551,7 +569,11 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
                 break
             alpha *= 0.5
         else:
+            if almost_residual <= ALMOST_FEASIBILITY:
+                return ALMOST_SOLVED, almost_x, almost_z, iteration
             return NUMERICAL, x, z_out, iteration
+        if alpha < STALLED_STEP and almost_residual <= ALMOST_FEASIBILITY:
+            return ALMOST_SOLVED, almost_x, almost_z, iteration
         for c in range(n):
             x[c] += alpha * dx2[c]
         for e in range(equations):
@@ -559,4 +581,6 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
         for r in range(rows_k):
             s[r] = work[r]
             z[r] = work2[r]
+    if almost_residual <= ALMOST_FEASIBILITY:
+        return ALMOST_SOLVED, almost_x, almost_z, MAX_IPM
     return MAX_ITERATIONS, x, z_out, MAX_IPM

@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from ...solvers.conic_form import NONNEG, SOC, ZERO
-from ...solvers.conic_kernels import MAX_ITERATIONS, NUMERICAL, SOLVED, _dot, _lu, _lu_solve, _norm, conic_solve
+from ...solvers.conic_kernels import ALMOST_SOLVED, MAX_ITERATIONS, NUMERICAL, SOLVED, _dot, _lu, _lu_solve, _norm, conic_solve
 
 __all__ = ["ZERO", "NONNEG", "SOC", "SOLVED", "MAX_ITERATIONS", "NUMERICAL", "L1", "LINF", "raw_values", "support_value",
            "support_values", "plane_start", "plane_step", "refine", "polish"]
@@ -101,6 +101,10 @@ def plane_step(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offse
     x0 = np.zeros(A.shape[1])
     plane_start(a, M, d, A.shape[1] - 6, x0)
     status, x, z, newton = conic_solve(q, A, b, kinds, sizes, x0, tol)
+    if status == ALMOST_SOLVED:
+        # a feasible point of the plane within the gap tolerance: a step (the caller checks its
+        # decrease of h in closed form), its dual a force to within ALMOST_FEASIBILITY
+        status = SOLVED
     force = np.zeros(offsets[-1])
     y = x[:6].copy()
     norm = _norm(y)
@@ -206,7 +210,8 @@ def refine(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offsets, 
 POLISH_ACTIVE = 1e-5  # raw_i >= h (1 - POLISH_ACTIVE): contact i is active
 POLISH_APEX = 1e-4  # |M_i d| <= POLISH_APEX |M_i|: contact i sits at its cone's apex
 POLISH_STEPS = 30
-POLISH_RADIUS = 1e-3  # the polished direction stays this close to the refined one
+POLISH_RADIUS = 0.1  # the polished direction stays this close to the refined one (in a flat valley the
+# tangent-plane steps stop short of the minimum by up to 0.07 rad: docs/quality.md)
 
 
 @numba.njit(cache=True, error_model="numpy")
