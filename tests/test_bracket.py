@@ -98,7 +98,9 @@ def test_refinements_at_the_nearest_facets_close_a_bracket_the_first_polygons_le
     where the five uniform edges are too coarse): the refinements at the nearest facets' touching
     angles close it, still a lower bound (the dense-sphere minimum and the exact value above it),
     where the former fallback to 32 uniform edges alone did not (three-contact polytopes
-    enumerated, the four-contact one Qhull's)."""
+    enumerated, the four-contact one Qhull's: the sphere cover, which brackets four or more
+    contacts first, is off)."""
+    monkeypatch.setattr(bracket_module, "COVER", False)
     support = SupportFunction(closed_grasp("pcwf", count, seed), "l1")
     worst = wd.worst_direction(support)
     interval = bracket(support, worst)
@@ -282,10 +284,11 @@ def test_a_qhull_refinement_refines_a_centre_it_refined_before():
             assert np.all(np.abs(np.angle(np.exp(1j * (old - angle)))) >= half_step)
 
 
-def test_a_four_contact_bracket_the_stalled_refinements_left_wide_meets_the_width():
+def test_a_four_contact_bracket_the_stalled_refinements_left_wide_meets_the_width(monkeypatch):
     """The grasp where the former Qhull refinements stalled (1.3e-3 wide after the 32-edge last
     resort, 0.44 s): the finer levels close it below WIDTH without the last resort, still a lower
-    bound (the dense-sphere minimum above it)."""
+    bound (the dense-sphere minimum above it). Qhull's path (the cover off)."""
+    monkeypatch.setattr(bracket_module, "COVER", False)
     support, worst = _benchmark_grasp(11, 4, 0.6, 4)
     interval = bracket(support, worst)
     assert interval.upper - interval.lower <= WIDTH * interval.upper
@@ -293,13 +296,14 @@ def test_a_four_contact_bracket_the_stalled_refinements_left_wide_meets_the_widt
     assert 0 < interval.lower <= _dense_sphere_minimum(support) * (1 + 1e-12)
 
 
-def test_qhull_retries_with_a_searched_initial_simplex_where_its_defaults_fail():
+def test_qhull_retries_with_a_searched_initial_simplex_where_its_defaults_fail(monkeypatch):
     """Seven contacts whose first focused polytope (63 points) makes Qhull's defaults fail with a
     topology error: the retry (``RETRY_OPTIONS``) builds the hull, its inradius below the exact
     epsilon, and the bracket stays within WIDTH from its first stage (it ran the 224-point last
-    resort before: 1.5 s, 4.5e-3 wide)."""
+    resort before: 1.5 s, 4.5e-3 wide). Qhull's path (the cover off)."""
     from scipy.spatial import ConvexHull, QhullError
 
+    monkeypatch.setattr(bracket_module, "COVER", False)
     from graspplan.quality.epsilon import inscribed
 
     support, worst = _benchmark_grasp(31, 7, 0.6, 8)

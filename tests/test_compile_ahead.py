@@ -20,7 +20,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # In a new process (so that no other test's calls are loaded): the kernels' signatures after the
 # two warm-up groups, then after Examples 1 and 2 (g1 on the L2 kernels, g2 on L1 ones; one start
-# each, their records' brackets included) and an L1 / LINF / L2 analysis of a soft-finger grasp.
+# each, their records' brackets included), an L1 / LINF / L2 analysis of a soft-finger grasp and
+# one of four point contacts (its L1 bracket on the sphere cover).
 PROBE = """
 import importlib, json, sys
 import numpy as np
@@ -41,6 +42,9 @@ for config in sys.argv[1:]:
     run_job(load_job(config))
 u = np.array([[1.0, 0, 0], [-0.5, 0.8660254, 0], [-0.5, -0.8660254, 0]])
 analyse(ContactSet.uniform(u, u, "sfce", 0.5, 0.1), brackets="all")
+t = np.array([[1.0, 0.2, 0.9], [0.9, -1.0, -1.0], [-1.0, 1.0, -0.8], [-1.0, -0.9, 1.0]])
+t /= np.linalg.norm(t, axis=1)[:, None]
+analyse(ContactSet.uniform(t, t, "pcwf", 0.6), brackets="all")  # four contacts: the sphere cover
 print(json.dumps({"warm": warm, "after": signatures()}))
 """
 
@@ -55,6 +59,7 @@ def test_the_jobs_run_on_the_signatures_the_warm_up_compiles():
     found = json.loads(done.stdout.strip().splitlines()[-1])
     assert found["warm"], "the warm-up loaded no kernel"
     assert any(".kernels.refine(" in s for s in found["warm"]) and sum(".l2_search(" in s for s in found["warm"]) == 1
+    assert sum(".cover_kernels.certify(" in s for s in found["warm"]) == 1
     assert set(found["after"]) == set(found["warm"]), sorted(set(found["after"]) - set(found["warm"]))
 
 

@@ -54,12 +54,14 @@ def kernels_cached(module=None, names=ENTRY_POINTS) -> bool:
         from ..solvers import conic_kernels
         from .epsilon import kernels as module
 
-        from .epsilon import l2_kernels, polygon_kernels
+        from .epsilon import cover_kernels, l2_kernels, polygon_kernels
 
         # the worst-direction kernels call the conic solver, cached in its own module's folder;
-        # the L1 bracket of three point contacts enumerates its facets on its own kernel, and the
-        # L2 searches (g1, epsilon_l2) run on theirs
-        others = (conic_kernels.conic_solve, polygon_kernels.enumerate_facets, l2_kernels.l2_values, l2_kernels.l2_search, l2_kernels.l2_refine)
+        # the L1 bracket of three point contacts enumerates its facets on its own kernel, that of
+        # four or more covers the sphere on its own, and the L2 searches (g1, epsilon_l2) run on
+        # theirs
+        others = (conic_kernels.conic_solve, polygon_kernels.enumerate_facets, l2_kernels.l2_values, l2_kernels.l2_search, l2_kernels.l2_refine,
+                  cover_kernels.certify)  # fmt: skip
         if not all(_dispatcher_cached(dispatcher) for dispatcher in others):
             return False
     return all(_dispatcher_cached(getattr(module, name)) for name in names)
@@ -86,11 +88,13 @@ COMPILING = "compiling kernels, one time (about {seconds} s on 2 cores; cached i
 GROUPS = {
     # the L1 / LINF tangent-plane refinement (with the conic solver it calls), the servo loop
     "refine": (("graspplan.quality.epsilon.kernels", ("refine",)), ("graspplan.servo.compiled", ("servo_loop",))),
-    # the L1 Newton polish and batch values, the L2 search and polish, the facet enumeration
+    # the L1 Newton polish and batch values, the L2 search and polish, the facet enumeration, the
+    # sphere cover of the L1 bracket of four or more contacts
     "others": (
         ("graspplan.quality.epsilon.kernels", ("polish", "support_values")),
         ("graspplan.quality.epsilon.l2_kernels", ("l2_values", "l2_search", "l2_refine")),
         ("graspplan.quality.epsilon.polygon_kernels", ("enumerate_facets",)),
+        ("graspplan.quality.epsilon.cover_kernels", ("certify",)),
     ),
 }
 
@@ -104,12 +108,16 @@ def group_cached(group: str) -> bool:
     )
 
 
-def _warm_up_grasp(model: str = "pcwf"):
-    """Three contacts 120 degrees apart on the unit sphere's equator, mu 0.5: force closure."""
+def _warm_up_grasp(model: str = "pcwf", count: int = 3):
+    """Three contacts 120 degrees apart on the unit sphere's equator, mu 0.5: force closure (four:
+    a regular tetrahedron's vertices)."""
     import numpy as np
 
     from ..contacts import ContactSet
 
+    if count == 4:
+        points = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]]) / np.sqrt(3.0)
+        return ContactSet.uniform(points, points, model, 0.5)
     angles = np.array([0.0, 2.0 * np.pi / 3.0, -2.0 * np.pi / 3.0])
     points = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(3)])
     return ContactSet.uniform(points, points, model, 0.5)
@@ -148,6 +156,10 @@ def compile_group(group: str) -> None:
         from .epsilon.inscribed import inscribed_polytope
 
         inscribed_polytope(grasp, 8, compiled=True)
+        from .epsilon.bracket import bracket
+
+        four = SupportFunction(_warm_up_grasp(count=4), Budget.L1)
+        bracket(four, search.worst_direction(four))
     else:
         raise ValueError(f"no kernel group {group!r}; the groups are {', '.join(GROUPS)}")
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from ...contact_models import groups
 from ...vectors import tangent_bases
-from .inscribed import inradius, inscribed_polytope
+from .inscribed import inradius, inscribed_polytope, pyramid_wrenches
 from .polygon_hull import Facets
 from .support_function import Budget, SupportFunction
 from .worst_direction import _DISTINCT, WorstDirection, refine, seed_directions
@@ -425,16 +425,26 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
         # every stage has): no polytope can certify more than 0 (r at rounding level: a grasp on
         # the boundary of force closure)
         return Bracket(0.0, upper, worst, 0, 0)
+    target = max(WIDTH, tolerance)
+    if support.contacts.count >= COVER_CONTACTS and _covers(support):
+        covered = _cover_bracket(support, worst, target)
+        if covered is not None:
+            return covered
     lower = 0.0
     points = 0
     searched = False
-    target = max(WIDTH, tolerance)
     (edges, levels), (fine_edges, fine_levels) = FOCUS_STAGES
     extra = [np.zeros(0) for _ in range(support.contacts.count)]
     rounds = refined = 0
     while True:
         rounds += 1
         last = refined > REFINEMENTS
+        if last and _covers(support):
+            # the focused stages are still wider than the target (several nearly tied worst
+            # directions, or a continuum of them): the sphere cover before the last resort
+            covered = _cover_bracket(support, worst, target)
+            if covered is not None:
+                return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds - 1 + covered.rounds)
         if last:  # the uniform pyramids alone: the former method, which no focus or facet moves
             edges, levels, extra = uniform_edges, 0, None
         focus = None if last else _tangential_forces(support, worst.force)
@@ -446,6 +456,12 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             lower, points = certified, len(wrenches)
         if upper - lower <= target * upper or last:
             break
+        if _covers(support) and not isinstance(hull, Facets):
+            # Qhull's polytope (three contacts whose enumeration declined, or none at all), still
+            # too wide: its refinements cost more than the sphere cover
+            covered = _cover_bracket(support, worst, target)
+            if covered is not None:
+                return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds + covered.rounds)
         if hull is None:  # neither the enumeration nor Qhull built this polytope: the last resort
             refined = REFINEMENTS + 1
             continue
@@ -472,6 +488,54 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             more = _facet_angles(support, hull, below, edges, focus_levels, known=extra, each=True)
         extra = [np.concatenate([old, new]) for old, new in zip(extra, more)]
     return Bracket(min(lower, upper), upper, worst, points, rounds)
+
+
+#: the sphere cover (:mod:`graspplan.quality.epsilon.cover_kernels`) brackets L1 for this many
+#: FPC / PCWF contacts or more (three take the enumerated hulls, faster still), its lower end
+#: ``upper (1 - COVER_SHARE * target)``; ``COVER`` off, or a support function on the reference
+#: path: Qhull's polytopes as before (the tests compare both)
+COVER_CONTACTS = 4
+COVER_SHARE = 0.9
+COVER = True
+#: boxes the cover examines at most (then Qhull's path takes over), support points it may add,
+#: and its attempts (each after a search from a direction where it found h below its lower end)
+COVER_BOXES, COVER_POINTS, COVER_ATTEMPTS = 20000, 400, 3
+
+
+def _covers(support: SupportFunction) -> bool:
+    """Whether the sphere cover may bracket: it is compiled (numba), so not on the reference path
+    (``support.compiled`` off: a job that runs no kernels never loads numba)."""
+    return COVER and support.compiled
+
+
+def _cover_bracket(support: SupportFunction, worst: WorstDirection, target: float) -> Bracket | None:
+    """L1 with four or more FPC / PCWF contacts: prove ``h >= upper (1 - COVER_SHARE target)`` on
+    the whole sphere by branch and bound (:func:`cover_kernels.certify`), from the first focused
+    stage's polygon wrenches (:data:`FOCUS_STAGES`) and the exact support points it adds. Where
+    it meets a direction whose h is below that end (a basin the worst-direction search missed),
+    or one it cannot prove, the local search from there runs and a lower minimum restarts it;
+    None where it gives up (the box budget, or nothing lower found), and Qhull's polytopes then
+    bracket as before. benchmarks/bench_bracket_qhull.py measures both."""
+    from . import cover_kernels
+
+    rows = np.array([len(B) for B in support.B], dtype=np.int64)
+    edges, levels = FOCUS_STAGES[0]
+    for attempt in range(1, COVER_ATTEMPTS + 1):
+        upper = worst.value
+        lower = upper * (1.0 - COVER_SHARE * target)
+        initial = pyramid_wrenches(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels)
+        points = np.zeros((len(initial) + COVER_POINTS, 6))
+        points[: len(initial)] = initial
+        status, _, _, count, direction = cover_kernels.certify(points, len(initial), support.a, support.M, rows, lower, COVER_BOXES)
+        if status == cover_kernels.CERTIFIED:
+            return Bracket(lower, upper, worst, int(count), attempt)
+        if status == cover_kernels.BUDGET:
+            return None
+        value, found, force, steps = refine(support, direction)
+        if not value < upper * (1.0 - 1e-12):
+            return None
+        worst = _worst(support, value, found, force, worst.steps + steps)
+    return None
 
 
 def polytope_search(support: SupportFunction, worst: WorstDirection) -> WorstDirection:

@@ -1,0 +1,139 @@
+"""The sphere cover's certified lower end of the L1 radius (graspplan.quality.epsilon.cover_kernels,
+bracket._cover_bracket): its box programs against HiGHS, its lower ends against dense sampling
+of the exact support function and against Qhull's inscribed polytopes, and its refusal of a level
+above the radius."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from graspplan.quality.epsilon import bracket as bracket_module
+from graspplan.quality.epsilon import cover_kernels
+from graspplan.quality.epsilon import worst_direction as wd
+from graspplan.quality.epsilon.bracket import WIDTH, bracket
+from graspplan.quality.epsilon.inscribed import pyramid_wrenches
+from graspplan.quality.epsilon.support_function import SupportFunction
+from test_bracket import _benchmark_grasp, _dense_sphere_minimum
+
+
+def _highs(g, B, w):
+    """``min_{|d_i| <= w_i} max_j g_j + B_j . d`` by scipy's HiGHS."""
+    m = len(g)
+    done = linprog(np.r_[np.zeros(5), 1.0], A_ub=np.c_[B, -np.ones(m)], b_ub=-g, bounds=[(-x, x) for x in w] + [(None, None)], method="highs")
+    assert done.status == 0
+    return done.fun
+
+
+def test_the_box_program_reaches_highs_optimum_and_its_weights_certify_it(rng):
+    """Random programs (6 to 80 pieces): the simplex ends optimal, its value is HiGHS's, and the
+    bound its weights give in closed form (the certificate) is that value too."""
+    for _ in range(200):
+        m = int(rng.integers(6, 80))
+        g, B, w = rng.normal(size=m), rng.normal(size=(m, 5)), rng.uniform(0.01, 1.0, 5)
+        lam = np.zeros(m)
+        status, value = cover_kernels._box_program(g, B, w, -np.inf, lam)
+        assert status == 1
+        optimum = _highs(g, B, w)
+        assert value == pytest.approx(optimum, abs=1e-9)
+        assert np.all(lam >= 0) and lam.sum() == pytest.approx(1.0, abs=1e-12)
+        q = lam @ B
+        assert lam @ g - np.abs(q) @ w == pytest.approx(optimum, abs=1e-9)
+        # and it stops as soon as a vertex is below the level asked for (the box cannot be proved)
+        status, value = cover_kernels._box_program(g, B, w, optimum + 1.0, np.zeros(m))
+        assert status == 0 and value < optimum + 1.0
+
+
+def test_the_box_program_on_a_degenerate_polytope_program():
+    """The programs of real boxes are degenerate (many polygon points through one vertex): the
+    optimum and its certificate still agree with HiGHS on boxes around the worst direction."""
+    support, worst = _benchmark_grasp(11, 4, 0.6, 4)
+    edges, levels = bracket_module.FOCUS_STAGES[0]
+    P = pyramid_wrenches(support.contacts, edges, focus=bracket_module._tangential_forces(support, worst.force), levels=levels)
+    L = worst.value * (1 - 0.9 * WIDTH)
+    d = worst.direction
+    axis = int(np.argmax(np.abs(d)))
+    x_c = d / abs(d[axis])  # the worst direction on its cube face
+    for width in (0.5, 0.1, 0.01, 1e-3):
+        for shift in (0.0, 0.3 * width):
+            x = x_c.copy()
+            x[[i for i in range(6) if i != axis]] += shift
+            u = x / np.linalg.norm(x)
+            Q = P - L * u
+            g, B = Q @ x, np.delete(Q, axis, axis=1)
+            w = np.full(5, width)
+            lam = np.zeros(len(P))
+            status, _ = cover_kernels._box_program(g, B, w, -np.inf, lam)
+            assert status == 1
+            assert lam @ g - np.abs(lam @ B) @ w == pytest.approx(_highs(g, B, w), abs=1e-10)
+
+
+@pytest.mark.parametrize("count", [4, 5, 7])
+@pytest.mark.parametrize("index", [1, 2, 3])
+def test_the_cover_bracket_is_a_lower_bound_within_the_width(count, index, monkeypatch):
+    """Four to seven contacts (the benchmark's grasps): the cover proves its level, within WIDTH of
+    the upper end; the exact h is above it at 20,000 random directions and at the dense-sphere
+    minimum; and Qhull's path (the cover off) brackets the same radius (the two intervals meet)."""
+    support, worst = _benchmark_grasp(7, count, 0.6, index)
+    interval = bracket(support, worst)
+    assert interval.upper - interval.lower <= WIDTH * interval.upper
+    assert interval.lower == pytest.approx(interval.upper * (1 - bracket_module.COVER_SHARE * WIDTH), rel=1e-14)
+    directions = np.random.default_rng(count * 10 + index).normal(size=(20000, 6))
+    assert support.values(directions / np.linalg.norm(directions, axis=1)[:, None]).min() >= interval.lower
+    assert 0 < interval.lower <= _dense_sphere_minimum(support) * (1 + 1e-12)
+    monkeypatch.setattr(bracket_module, "COVER", False)
+    qhull = bracket(support, worst)
+    assert qhull.lower <= interval.upper and interval.lower <= qhull.upper
+
+
+def test_the_cover_refuses_a_level_above_the_radius():
+    """Asked to prove a level above the worst value, the cover refuses: it ends at a direction
+    where the exact h is below the level (LOWER), or at a box it cannot prove on the edge of that
+    region (STALLED), from which the local search goes below the level; at the bracket's own
+    level it proves it."""
+    support, worst = _benchmark_grasp(7, 5, 0.6, 2)
+    rows = np.array([len(B) for B in support.B], dtype=np.int64)
+    edges, levels = bracket_module.FOCUS_STAGES[0]
+    initial = pyramid_wrenches(support.contacts, edges, focus=bracket_module._tangential_forces(support, worst.force), levels=levels)
+
+    def certify(level):
+        points = np.zeros((len(initial) + 400, 6))
+        points[: len(initial)] = initial
+        return cover_kernels.certify(points, len(initial), support.a, support.M, rows, level, 20000)
+
+    level = worst.value * (1 + 1e-4)
+    status, boxes, programs, count, direction = certify(level)
+    assert status in (cover_kernels.LOWER, cover_kernels.STALLED)
+    assert wd.refine(support, direction)[0] < level
+    status, boxes, programs, count, _ = certify(worst.value * (1 - 0.9 * WIDTH))
+    assert status == cover_kernels.CERTIFIED
+    assert 12 <= boxes and programs <= boxes and len(initial) <= count <= len(initial) + 400
+
+
+def test_the_cover_finds_a_basin_the_search_missed(rng):
+    """Handed a local minimum 2 % above the global one, the cover meets directions below its level
+    and searches from them: the bracket ends at the global value, still a lower bound."""
+    support, best = _benchmark_grasp(7, 4, 0.6, 1)
+    poor = None
+    for seed in rng.normal(size=(400, 6)):
+        value, direction, force, steps = wd.refine(support, seed)
+        if value > best.value * 1.02:
+            poor = wd.WorstDirection(value, direction, force, steps, 0.0)
+            break
+    assert poor is not None, "no second local minimum from 400 seeds"
+    interval = bracket(support, poor)
+    assert interval.upper == pytest.approx(best.value, rel=1e-9)
+    assert interval.rounds > 1
+    assert 0 < interval.lower <= _dense_sphere_minimum(support) * (1 + 1e-12)
+
+
+def test_a_cover_that_gives_up_leaves_the_bracket_to_qhull(monkeypatch):
+    """With a box budget too small to prove anything, the bracket comes from Qhull's polytopes as
+    before (the same interval as with the cover off)."""
+    support, worst = _benchmark_grasp(7, 4, 0.6, 2)
+    monkeypatch.setattr(bracket_module, "COVER_BOXES", 12)
+    small = bracket(support, worst)
+    monkeypatch.setattr(bracket_module, "COVER", False)
+    qhull = bracket(support, worst)
+    assert (small.lower, small.upper, small.points) == (qhull.lower, qhull.upper, qhull.points)
