@@ -137,3 +137,23 @@ def test_a_cover_that_gives_up_leaves_the_bracket_to_qhull(monkeypatch):
     monkeypatch.setattr(bracket_module, "COVER", False)
     qhull = bracket(support, worst)
     assert (small.lower, small.upper, small.points) == (qhull.lower, qhull.upper, qhull.points)
+
+
+@pytest.mark.parametrize("count,seed", [(2, 0), (3, 1), (4, 2)])
+def test_soft_fingers_l1_bracket_on_the_cover(count, seed, monkeypatch):
+    """Soft fingers' L1 (elliptic slices: the same exact support points ``a_i + M_i^T u``): the
+    cover proves its level, below the exact h at random directions and the dense-sphere minimum,
+    and meets the placed-support-point bracket (the cover off) on the same grasp."""
+    from epsilon_helpers import closed_grasp
+
+    support = SupportFunction(closed_grasp("sfce", count, seed), "l1")
+    worst = wd.worst_direction(support)
+    interval = bracket(support, worst)
+    assert interval.upper - interval.lower <= WIDTH * interval.upper
+    assert interval.lower == pytest.approx(interval.upper * (1 - bracket_module.COVER_SHARE * WIDTH), rel=1e-14)
+    directions = np.random.default_rng(seed).normal(size=(20000, 6))
+    assert support.values(directions / np.linalg.norm(directions, axis=1)[:, None]).min() >= interval.lower
+    assert 0 < interval.lower <= _dense_sphere_minimum(support) * (1 + 1e-12)
+    monkeypatch.setattr(bracket_module, "COVER", False)
+    placed = bracket(support, worst)
+    assert placed.lower <= interval.upper and interval.lower <= placed.upper

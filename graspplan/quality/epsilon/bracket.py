@@ -69,16 +69,23 @@ def bracket(
 ) -> Bracket:
     """Bracket r between the inradius of an inner polytope of points of K and ``h(d*)``.
 
-    L1 with FPC/PCWF contacts: :func:`_focused_bracket`; otherwise :func:`_support_point_bracket`
-    (``max_rounds`` hulls at most; ``MAX_POINTS`` caps the hull). The margin subtracted from the
-    inradius is ``ROUNDING`` times the largest point norm, covering Qhull's rounding of the facet
-    equations.
+    L1 with FPC/PCWF contacts: :func:`_focused_bracket` (four or more contacts: the sphere cover,
+    :func:`_cover_bracket`); L1 with soft fingers: the sphere cover too, where it runs; otherwise
+    :func:`_support_point_bracket` (``max_rounds`` hulls at most; ``MAX_POINTS`` caps the hull).
+    The margin subtracted from an inradius is ``ROUNDING`` times the largest point norm, covering
+    Qhull's rounding of the facet equations.
     """
     upper = worst.value
     if upper <= 0:
         return Bracket(0.0, 0.0, worst, 0, 0)
     if support.budget is Budget.L1 and all(m.behaviour.l1_pyramid for m in support.contacts.models):
         return _focused_bracket(support, worst, tolerance, pyramid_edges)
+    if support.budget is Budget.L1 and _covers(support) and upper > ROUNDING * float(np.max(np.linalg.norm(support.a, axis=1))):
+        # soft fingers' L1 (their slices are ellipses: the same exact support points): 3-10 times
+        # faster than the placed support points (docs/quality.md)
+        covered = _cover_bracket(support, worst, max(WIDTH, tolerance))
+        if covered is not None:
+            return covered
     return _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_round)
 
 
@@ -509,7 +516,7 @@ def _covers(support: SupportFunction) -> bool:
 
 
 def _cover_bracket(support: SupportFunction, worst: WorstDirection, target: float) -> Bracket | None:
-    """L1 with four or more FPC / PCWF contacts: prove ``h >= upper (1 - COVER_SHARE target)`` on
+    """L1 with four or more FPC / PCWF contacts, or with soft fingers: prove ``h >= upper (1 - COVER_SHARE target)`` on
     the whole sphere by branch and bound (:func:`cover_kernels.certify`), from the first focused
     stage's polygon wrenches (:data:`FOCUS_STAGES`) and the exact support points it adds. Where
     it meets a direction whose h is below that end (a basin the worst-direction search missed),
