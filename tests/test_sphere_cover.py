@@ -82,9 +82,11 @@ def test_the_cover_bracket_is_a_lower_bound_within_the_width(count, index, monke
     directions = np.random.default_rng(count * 10 + index).normal(size=(20000, 6))
     assert support.values(directions / np.linalg.norm(directions, axis=1)[:, None]).min() >= interval.lower
     assert 0 < interval.lower <= _dense_sphere_minimum(support) * (1 + 1e-12)
+    assert interval.method == "cover"
     monkeypatch.setattr(bracket_module, "COVER", False)
     qhull = bracket(support, worst)
     assert qhull.lower <= interval.upper and interval.lower <= qhull.upper
+    assert qhull.method == "inradius"
 
 
 def test_the_cover_refuses_a_level_above_the_radius():
@@ -157,3 +159,18 @@ def test_soft_fingers_l1_bracket_on_the_cover(count, seed, monkeypatch):
     monkeypatch.setattr(bracket_module, "COVER", False)
     placed = bracket(support, worst)
     assert placed.lower <= interval.upper and interval.lower <= placed.upper
+
+
+def test_an_evaluation_names_the_cover_as_its_bounds_method():
+    """The epsilon's details say how the bracket was found: the cover's method for four contacts,
+    the inradius for three (the enumerated hulls)."""
+    from epsilon_helpers import closed_grasp
+
+    from graspplan.quality.epsilon.functions import BOUNDS_METHODS, EpsilonL1
+
+    four = EpsilonL1(bounds=True).evaluate(closed_grasp("pcwf", 4), gradient=False)
+    three = EpsilonL1(bounds=True).evaluate(closed_grasp("pcwf", 3), gradient=False)
+    assert four.details["bounds_method"] == BOUNDS_METHODS["cover"]
+    assert three.details["bounds_method"] == BOUNDS_METHODS["inradius"]
+    lower, upper = four.details["bounds"]
+    assert lower == pytest.approx(upper * (1 - bracket_module.COVER_SHARE * WIDTH), rel=1e-14)

@@ -36,14 +36,17 @@ class Bracket:
     Attributes
     ----------
     lower : float
-        Inradius of the inner polytope (a lower bound on r), minus a floating-point margin.
+        Inradius of the inner polytope (a lower bound on r), minus a floating-point margin; or
+        (``method`` ``"cover"``) the level the sphere cover proved.
     upper : float
         ``h(d*)`` at the best unit direction found (an exact upper bound on r).
     worst : WorstDirection
         The (possibly improved) worst direction.
     points : int
-        Vertices of the inner polytope used.
+        Vertices of the inner polytope used (the cover: its points of K).
     rounds : int
+    method : str
+        ``"inradius"`` or ``"cover"`` (:func:`_cover_bracket`).
     """
 
     lower: float
@@ -51,6 +54,7 @@ class Bracket:
     worst: WorstDirection
     points: int
     rounds: int
+    method: str = "inradius"
 
 
 #: bracket()'s defaults: the relative width asked for (the loops stop at ``max(WIDTH, tolerance)``),
@@ -451,7 +455,7 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             # directions, or a continuum of them): the sphere cover before the last resort
             covered = _cover_bracket(support, worst, target)
             if covered is not None:
-                return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds - 1 + covered.rounds)
+                return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds - 1 + covered.rounds, "cover")
         if last:  # the uniform pyramids alone: the former method, which no focus or facet moves
             edges, levels, extra = uniform_edges, 0, None
         focus = None if last else _tangential_forces(support, worst.force)
@@ -468,7 +472,7 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             # too wide: its refinements cost more than the sphere cover
             covered = _cover_bracket(support, worst, target)
             if covered is not None:
-                return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds + covered.rounds)
+                return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds + covered.rounds, "cover")
         if hull is None:  # neither the enumeration nor Qhull built this polytope: the last resort
             refined = REFINEMENTS + 1
             continue
@@ -535,7 +539,7 @@ def _cover_bracket(support: SupportFunction, worst: WorstDirection, target: floa
         points[: len(initial)] = initial
         status, _, _, count, direction = cover_kernels.certify(points, len(initial), support.a, support.M, rows, lower, COVER_BOXES)
         if status == cover_kernels.CERTIFIED:
-            return Bracket(lower, upper, worst, int(count), attempt)
+            return Bracket(lower, upper, worst, int(count), attempt, "cover")
         if status == cover_kernels.BUDGET:
             return None
         value, found, force, steps = refine(support, direction)

@@ -163,7 +163,6 @@ def _box_program(g, B, w, need, lam):
         # ratio test over the constraints off the active set
         step = np.inf
         enter = -1
-        rate_in = 0.0
         for j in range(m):
             if member[j]:
                 continue
