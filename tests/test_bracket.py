@@ -8,6 +8,7 @@ import pytest
 from epsilon_helpers import closed_grasp, gauge_by_program
 
 from graspplan.quality.epsilon import bracket as bracket_module
+from graspplan.quality.epsilon import sphere_cover
 from graspplan.quality.epsilon import worst_direction as wd
 from graspplan.quality.epsilon.bracket import WIDTH, bracket, polytope_search
 from graspplan.quality.epsilon.inscribed import pyramid_wrenches
@@ -100,7 +101,7 @@ def test_refinements_at_the_nearest_facets_close_a_bracket_the_first_polygons_le
     where the former fallback to 32 uniform edges alone did not (three-contact polytopes
     enumerated, the four-contact one Qhull's: the sphere cover, which brackets four or more
     contacts first, is off)."""
-    monkeypatch.setattr(bracket_module, "COVER", False)
+    monkeypatch.setattr(sphere_cover, "COVER", False)
     support = SupportFunction(closed_grasp("pcwf", count, seed), "l1")
     worst = wd.worst_direction(support)
     interval = bracket(support, worst)
@@ -288,7 +289,7 @@ def test_a_four_contact_bracket_the_stalled_refinements_left_wide_meets_the_widt
     """The grasp where the former Qhull refinements stalled (1.3e-3 wide after the 32-edge last
     resort, 0.44 s): the finer levels close it below WIDTH without the last resort, still a lower
     bound (the dense-sphere minimum above it). Qhull's path (the cover off)."""
-    monkeypatch.setattr(bracket_module, "COVER", False)
+    monkeypatch.setattr(sphere_cover, "COVER", False)
     support, worst = _benchmark_grasp(11, 4, 0.6, 4)
     interval = bracket(support, worst)
     assert interval.upper - interval.lower <= WIDTH * interval.upper
@@ -303,7 +304,7 @@ def test_qhull_retries_with_a_searched_initial_simplex_where_its_defaults_fail(m
     resort before: 1.5 s, 4.5e-3 wide). Qhull's path (the cover off)."""
     from scipy.spatial import ConvexHull, QhullError
 
-    monkeypatch.setattr(bracket_module, "COVER", False)
+    monkeypatch.setattr(sphere_cover, "COVER", False)
     from graspplan.quality.epsilon import inscribed
 
     support, worst = _benchmark_grasp(31, 7, 0.6, 8)

@@ -1,5 +1,5 @@
 """The sphere cover's certified lower end of the L1 radius (graspplan.quality.epsilon.cover_kernels,
-bracket._cover_bracket): its box programs against HiGHS, its lower ends against dense sampling
+sphere_cover.cover_bracket): its box programs against HiGHS, its lower ends against dense sampling
 of the exact support function and against Qhull's inscribed polytopes, and its refusal of a level
 above the radius."""
 
@@ -10,6 +10,7 @@ import pytest
 from scipy.optimize import linprog
 
 from graspplan.quality.epsilon import bracket as bracket_module
+from graspplan.quality.epsilon import sphere_cover
 from graspplan.quality.epsilon import cover_kernels
 from graspplan.quality.epsilon import worst_direction as wd
 from graspplan.quality.epsilon.bracket import WIDTH, bracket
@@ -78,12 +79,12 @@ def test_the_cover_bracket_is_a_lower_bound_within_the_width(count, index, monke
     support, worst = _benchmark_grasp(7, count, 0.6, index)
     interval = bracket(support, worst)
     assert interval.upper - interval.lower <= WIDTH * interval.upper
-    assert interval.lower == pytest.approx(interval.upper * (1 - bracket_module.COVER_SHARE * WIDTH), rel=1e-14)
+    assert interval.lower == pytest.approx(interval.upper * (1 - sphere_cover.COVER_SHARE * WIDTH), rel=1e-14)
     directions = np.random.default_rng(count * 10 + index).normal(size=(20000, 6))
     assert support.values(directions / np.linalg.norm(directions, axis=1)[:, None]).min() >= interval.lower
     assert 0 < interval.lower <= _dense_sphere_minimum(support) * (1 + 1e-12)
     assert interval.method == "cover"
-    monkeypatch.setattr(bracket_module, "COVER", False)
+    monkeypatch.setattr(sphere_cover, "COVER", False)
     qhull = bracket(support, worst)
     assert qhull.lower <= interval.upper and interval.lower <= qhull.upper
     assert qhull.method == "inradius"
@@ -134,9 +135,14 @@ def test_a_cover_that_gives_up_leaves_the_bracket_to_qhull(monkeypatch):
     """With a box budget too small to prove anything, the bracket comes from Qhull's polytopes as
     before (the same interval as with the cover off)."""
     support, worst = _benchmark_grasp(7, 4, 0.6, 2)
-    monkeypatch.setattr(bracket_module, "COVER_BOXES", 12)
+    monkeypatch.setattr(sphere_cover, "COVER_BOXES", 12)
+    calls = []
+    cover = sphere_cover.cover_bracket
+    monkeypatch.setattr(sphere_cover, "cover_bracket", lambda *args: calls.append(1) or cover(*args))
     small = bracket(support, worst)
-    monkeypatch.setattr(bracket_module, "COVER", False)
+    assert calls == [1]  # tried once: where it gave up, it would again
+    assert small.method == "inradius"
+    monkeypatch.setattr(sphere_cover, "COVER", False)
     qhull = bracket(support, worst)
     assert (small.lower, small.upper, small.points) == (qhull.lower, qhull.upper, qhull.points)
 
@@ -152,11 +158,11 @@ def test_soft_fingers_l1_bracket_on_the_cover(count, seed, monkeypatch):
     worst = wd.worst_direction(support)
     interval = bracket(support, worst)
     assert interval.upper - interval.lower <= WIDTH * interval.upper
-    assert interval.lower == pytest.approx(interval.upper * (1 - bracket_module.COVER_SHARE * WIDTH), rel=1e-14)
+    assert interval.lower == pytest.approx(interval.upper * (1 - sphere_cover.COVER_SHARE * WIDTH), rel=1e-14)
     directions = np.random.default_rng(seed).normal(size=(20000, 6))
     assert support.values(directions / np.linalg.norm(directions, axis=1)[:, None]).min() >= interval.lower
     assert 0 < interval.lower <= _dense_sphere_minimum(support) * (1 + 1e-12)
-    monkeypatch.setattr(bracket_module, "COVER", False)
+    monkeypatch.setattr(sphere_cover, "COVER", False)
     placed = bracket(support, worst)
     assert placed.lower <= interval.upper and interval.lower <= placed.upper
 
@@ -166,11 +172,11 @@ def test_an_evaluation_names_the_cover_as_its_bounds_method():
     the inradius for three (the enumerated hulls)."""
     from epsilon_helpers import closed_grasp
 
-    from graspplan.quality.epsilon.functions import BOUNDS_METHODS, EpsilonL1
+    from graspplan.quality.epsilon.functions import BOUNDS_METHOD, COVER_BOUNDS_METHOD, EpsilonL1
 
     four = EpsilonL1(bounds=True).evaluate(closed_grasp("pcwf", 4), gradient=False)
     three = EpsilonL1(bounds=True).evaluate(closed_grasp("pcwf", 3), gradient=False)
-    assert four.details["bounds_method"] == BOUNDS_METHODS["cover"]
-    assert three.details["bounds_method"] == BOUNDS_METHODS["inradius"]
+    assert four.details["bounds_method"] == COVER_BOUNDS_METHOD
+    assert three.details["bounds_method"] == BOUNDS_METHOD
     lower, upper = four.details["bounds"]
-    assert lower == pytest.approx(upper * (1 - bracket_module.COVER_SHARE * WIDTH), rel=1e-14)
+    assert lower == pytest.approx(upper * (1 - sphere_cover.COVER_SHARE * WIDTH), rel=1e-14)

@@ -23,10 +23,11 @@ import numpy as np
 
 from ...contact_models import groups
 from ...vectors import tangent_bases
+from . import sphere_cover
 from .inscribed import inradius, inscribed_polytope, pyramid_wrenches
 from .polygon_hull import Facets
 from .support_function import Budget, SupportFunction
-from .worst_direction import _DISTINCT, WorstDirection, refine, seed_directions
+from .worst_direction import _DISTINCT, WorstDirection, as_worst, refine, seed_directions
 
 
 @dataclass(frozen=True)
@@ -46,7 +47,7 @@ class Bracket:
         Vertices of the inner polytope used (the cover: its points of K).
     rounds : int
     method : str
-        ``"inradius"`` or ``"cover"`` (:func:`_cover_bracket`).
+        ``"inradius"`` or ``"cover"`` (:mod:`~graspplan.quality.epsilon.sphere_cover`).
     """
 
     lower: float
@@ -74,7 +75,7 @@ def bracket(
     """Bracket r between the inradius of an inner polytope of points of K and ``h(d*)``.
 
     L1 with FPC/PCWF contacts: :func:`_focused_bracket` (four or more contacts: the sphere cover,
-    :func:`_cover_bracket`); L1 with soft fingers: the sphere cover too, where it runs; otherwise
+    :mod:`~graspplan.quality.epsilon.sphere_cover`); L1 with soft fingers: the sphere cover too, where it runs; otherwise
     :func:`_support_point_bracket` (``max_rounds`` hulls at most; ``MAX_POINTS`` caps the hull).
     The margin subtracted from an inradius is ``ROUNDING`` times the largest point norm, covering
     Qhull's rounding of the facet equations.
@@ -84,10 +85,10 @@ def bracket(
         return Bracket(0.0, 0.0, worst, 0, 0)
     if support.budget is Budget.L1 and all(m.behaviour.l1_pyramid for m in support.contacts.models):
         return _focused_bracket(support, worst, tolerance, pyramid_edges)
-    if support.budget is Budget.L1 and _covers(support) and upper > ROUNDING * float(np.max(np.linalg.norm(support.a, axis=1))):
+    if support.budget is Budget.L1 and sphere_cover.covers(support) and upper > ROUNDING * float(np.max(np.linalg.norm(support.a, axis=1))):
         # soft fingers' L1 (their slices are ellipses: the same exact support points): 3-10 times
         # faster than the placed support points (docs/quality.md)
-        covered = _cover_bracket(support, worst, max(WIDTH, tolerance))
+        covered, worst = _covered(support, worst, max(WIDTH, tolerance))
         if covered is not None:
             return covered
     return _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_round)
@@ -247,7 +248,7 @@ def _support_point_bracket(support, worst, tolerance, max_rounds, facets_per_rou
     for index in chosen:
         value, direction, force, steps = refine(support, far[index])
         if value < upper * (1.0 - 1e-9):
-            worst = _worst(support, value, direction, force, worst.steps + steps)
+            worst = as_worst(support, value, direction, force, worst.steps + steps)
             upper = value
     target = upper * (1.0 - goal * GREEDY_SHARE)
     tests, points, covered = _placed(support, worst, target)
@@ -287,13 +288,8 @@ def _refined_below(support: SupportFunction, worst: WorstDirection, normals: np.
     if values[best] < upper * (1.0 - 1e-9):
         value, direction, force, steps = refine(support, normals[best])
         if value < upper:
-            return _worst(support, value, direction, force, worst.steps + steps)
+            return as_worst(support, value, direction, force, worst.steps + steps)
     return worst
-
-
-def _worst(support: SupportFunction, value, direction, force, steps) -> WorstDirection:
-    """A local search's result as a :class:`WorstDirection` (its stationarity ``|G x - h d|``)."""
-    return WorstDirection(value, direction, force, steps, float(np.linalg.norm(support.G @ force - value * direction)))
 
 
 def _former_bracket(support, worst, tolerance, max_rounds, facets_per_round) -> Bracket:
@@ -437,10 +433,13 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
         # the boundary of force closure)
         return Bracket(0.0, upper, worst, 0, 0)
     target = max(WIDTH, tolerance)
-    if support.contacts.count >= COVER_CONTACTS and _covers(support):
-        covered = _cover_bracket(support, worst, target)
+    covering = sphere_cover.covers(support)  # until the cover has been tried (once: where it gave up, it would again)
+    if support.contacts.count >= sphere_cover.COVER_CONTACTS and covering:
+        covered, worst = _covered(support, worst, target)
         if covered is not None:
             return covered
+        covering = False
+        upper = worst.value
     lower = 0.0
     points = 0
     searched = False
@@ -450,12 +449,14 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
     while True:
         rounds += 1
         last = refined > REFINEMENTS
-        if last and _covers(support):
+        if last and covering:
             # the focused stages are still wider than the target (several nearly tied worst
             # directions, or a continuum of them): the sphere cover before the last resort
-            covered = _cover_bracket(support, worst, target)
+            covered, worst = _covered(support, worst, target)
             if covered is not None:
                 return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds - 1 + covered.rounds, "cover")
+            covering = False
+            upper = worst.value
         if last:  # the uniform pyramids alone: the former method, which no focus or facet moves
             edges, levels, extra = uniform_edges, 0, None
         focus = None if last else _tangential_forces(support, worst.force)
@@ -467,12 +468,16 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             lower, points = certified, len(wrenches)
         if upper - lower <= target * upper or last:
             break
-        if _covers(support) and not isinstance(hull, Facets):
+        if covering and not isinstance(hull, Facets):
             # Qhull's polytope (three contacts whose enumeration declined, or none at all), still
             # too wide: its refinements cost more than the sphere cover
-            covered = _cover_bracket(support, worst, target)
+            covered, worst = _covered(support, worst, target)
             if covered is not None:
                 return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds + covered.rounds, "cover")
+            covering = False
+            if worst.value < upper:  # the same stage again, focused at the lower worst direction the cover met
+                upper = worst.value
+                continue
         if hull is None:  # neither the enumeration nor Qhull built this polytope: the last resort
             refined = REFINEMENTS + 1
             continue
@@ -501,52 +506,19 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
     return Bracket(min(lower, upper), upper, worst, points, rounds)
 
 
-#: the sphere cover (:mod:`graspplan.quality.epsilon.cover_kernels`) brackets L1 for this many
-#: FPC / PCWF contacts or more (three take the enumerated hulls, faster still), its lower end
-#: ``upper (1 - COVER_SHARE * target)``; ``COVER`` off, or a support function on the reference
-#: path: Qhull's polytopes as before (the tests compare both)
-COVER_CONTACTS = 4
-COVER_SHARE = 0.9
-COVER = True
-#: boxes the cover examines at most (then Qhull's path takes over), support points it may add,
-#: and its attempts (each after a search from a direction where it found h below its lower end)
-COVER_BOXES, COVER_POINTS, COVER_ATTEMPTS = 20000, 400, 3
-
-
-def _covers(support: SupportFunction) -> bool:
-    """Whether the sphere cover may bracket: it is compiled (numba), so not on the reference path
-    (``support.compiled`` off: a job that runs no kernels never loads numba)."""
-    return COVER and support.compiled
-
-
-def _cover_bracket(support: SupportFunction, worst: WorstDirection, target: float) -> Bracket | None:
-    """L1 with four or more FPC / PCWF contacts, or with soft fingers: prove ``h >= upper (1 - COVER_SHARE target)`` on
-    the whole sphere by branch and bound (:func:`cover_kernels.certify`), from the first focused
-    stage's polygon wrenches (:data:`FOCUS_STAGES`) and the exact support points it adds. Where
-    it meets a direction whose h is below that end (a basin the worst-direction search missed),
-    or one it cannot prove, the local search from there runs and a lower minimum restarts it;
-    None where it gives up (the box budget, or nothing lower found), and Qhull's polytopes then
-    bracket as before. benchmarks/bench_bracket_qhull.py measures both."""
-    from . import cover_kernels
-
-    rows = np.array([len(B) for B in support.B], dtype=np.int64)
+def _covered(support: SupportFunction, worst: WorstDirection, target: float):
+    """:func:`sphere_cover.cover_bracket` from the first focused stage's polygon wrenches
+    (:data:`FOCUS_STAGES`): ``(Bracket or None, worst)``."""
     edges, levels = FOCUS_STAGES[0]
-    for attempt in range(1, COVER_ATTEMPTS + 1):
-        upper = worst.value
-        lower = upper * (1.0 - COVER_SHARE * target)
-        initial = pyramid_wrenches(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels)
-        points = np.zeros((len(initial) + COVER_POINTS, 6))
-        points[: len(initial)] = initial
-        status, _, _, count, direction = cover_kernels.certify(points, len(initial), support.a, support.M, rows, lower, COVER_BOXES)
-        if status == cover_kernels.CERTIFIED:
-            return Bracket(lower, upper, worst, int(count), attempt, "cover")
-        if status == cover_kernels.BUDGET:
-            return None
-        value, found, force, steps = refine(support, direction)
-        if not value < upper * (1.0 - 1e-12):
-            return None
-        worst = _worst(support, value, found, force, worst.steps + steps)
-    return None
+
+    def first_stage(worst: WorstDirection) -> np.ndarray:
+        return pyramid_wrenches(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels)
+
+    proved, worst = sphere_cover.cover_bracket(support, worst, target, first_stage)
+    if proved is None:
+        return None, worst
+    lower, points, attempts = proved
+    return Bracket(lower, worst.value, worst, points, attempts, "cover"), worst
 
 
 def polytope_search(support: SupportFunction, worst: WorstDirection) -> WorstDirection:
@@ -594,7 +566,7 @@ def _search_from_facets(support: SupportFunction, worst: WorstDirection, hull, c
         value, direction, force, more = refine(support, normal)
         steps += more
         if value < worst.value * (1.0 - 1e-12):
-            worst = _worst(support, value, direction, force, steps)
+            worst = as_worst(support, value, direction, force, steps)
     return worst
 
 

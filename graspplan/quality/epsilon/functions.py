@@ -37,12 +37,11 @@ RECHECK_FINALISTS = 4
 NOT_CLOSED = "not force closure: a wrench direction the grasp cannot resist exists"
 METHOD = "closed-form support function; screened seeds and tangent-plane SOCP iteration (compiled: interior point and L1 Newton polish, L2 semismooth Newton and Newton on the sphere for FPC/PCWF; Clarabel for SFCE L2)"
 BOUNDS_METHOD = "lower: inradius of the convex hull of points of K (inscribed polygons focused at the worst force for l1 PCWF/FPC, else support points placed near the worst direction; Qhull); upper: h(d*)"
-#: the bracket's method by its ``Bracket.method``
-BOUNDS_METHODS = {
-    "inradius": BOUNDS_METHOD,
-    "cover": "lower: a level proved on the whole sphere by branch and bound over the cube's faces, each box by a linear program's "
-    "weights on points of K (inscribed polygons focused at the worst force, and exact support points); upper: h(d*)",
-}
+#: the same for a bracket of the sphere cover (``Bracket.method`` ``"cover"``)
+COVER_BOUNDS_METHOD = (
+    "lower: a level proved on the whole sphere by branch and bound over the cube's faces, each box by a linear program's "
+    "weights on points of K (inscribed polygons focused at the worst force, and exact support points); upper: h(d*)"
+)
 
 
 class WarmStart:
@@ -162,7 +161,7 @@ class Epsilon(QualityFunction):
             interval = bracket(support, worst, self.tolerance)
             worst = interval.worst
             details["bounds"] = [interval.lower, interval.upper]
-            details["bounds_method"] = BOUNDS_METHODS[interval.method]
+            details["bounds_method"] = COVER_BOUNDS_METHOD if interval.method == "cover" else BOUNDS_METHOD
             details["bounds_points"] = interval.points
         details["direction"] = [float(v) for v in worst.direction]
         details["stationarity"] = worst.stationarity

@@ -141,6 +141,11 @@ def seed_directions(support: SupportFunction, starts=None) -> np.ndarray:
     return np.concatenate([_unit_rows(np.concatenate(head)), _fixed_seeds(), unit_apex])
 
 
+def as_worst(support: SupportFunction, value, direction, force, steps) -> WorstDirection:
+    """A local search's result as a :class:`WorstDirection` (its stationarity ``|G x - h d|``)."""
+    return WorstDirection(value, direction, force, steps, float(_length(support.G @ force - value * direction)))
+
+
 def _not_closed(support: SupportFunction, d: np.ndarray) -> bool:
     """True when every contact's slice support at d is <= 0: h(d) = 0 for every budget."""
     return bool(np.all(support.raw(d[None, :])[0] <= 0.0))
