@@ -153,7 +153,12 @@ def test_killed_batch_resumes_without_losing_or_repeating_work(tmp_path):
 
 
 def test_ctrl_c_keeps_finished_results_and_leaves_no_partial_file(tmp_path):
-    files = _slow_jobs(tmp_path / "jobs", 6)
+    # two quick jobs, whose results say that the batch is under way, then four slow ones that
+    # are still running when Ctrl-C comes (with six equal jobs, a loaded CI machine ran all six
+    # before the test process got round to sending it: the batch ended 0, not interrupted)
+    folder = tmp_path / "jobs"
+    files = [write_job(folder / f"job{index:02d}.yaml", name=f"job-{index:02d}", seed=index) for index in range(2)]
+    files += [write_job(folder / f"job{index:02d}.yaml", name=f"job-{index:02d}", seed=index, starts=8, iterations=100) for index in range(2, 6)]
     out = tmp_path / "out"
     command = [str(Path(sys.executable).parent / "graspplan"), "batch", str(tmp_path / "jobs"), "-o", str(out), "--workers", "2"]
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, start_new_session=True)
