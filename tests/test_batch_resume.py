@@ -152,6 +152,23 @@ def test_killed_batch_resumes_without_losing_or_repeating_work(tmp_path):
     assert load_summary(out)["totals"] == {"jobs": 5, "done": 5 - len(kept), "skipped": len(kept), "failed": 0, "interrupted": 0}
 
 
+def _as_from_a_terminal() -> None:
+    """The child's Ctrl-C as a shell gives it: SIGINT neither blocked nor ignored. A child inherits
+    both from its parent, here a test worker; in CI the batch sometimes ran all six jobs with
+    Ctrl-C sent, as if it never arrived."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _signal_state(pid: int) -> str:
+    """The blocked and ignored signal masks of a process (Linux), for a failure's message."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return "unknown"
+    return ", ".join(line.replace("\t", " ") for line in lines if line.startswith(("SigBlk", "SigIgn")))
+
+
 def test_ctrl_c_keeps_finished_results_and_leaves_no_partial_file(tmp_path):
     # two quick jobs, whose results say that the batch is under way, then four slow ones that
     # are still running when Ctrl-C comes (with six equal jobs, a loaded CI machine ran all six
@@ -161,14 +178,15 @@ def test_ctrl_c_keeps_finished_results_and_leaves_no_partial_file(tmp_path):
     files += [write_job(folder / f"job{index:02d}.yaml", name=f"job-{index:02d}", seed=index, starts=8, iterations=100) for index in range(2, 6)]
     out = tmp_path / "out"
     command = [str(Path(sys.executable).parent / "graspplan"), "batch", str(tmp_path / "jobs"), "-o", str(out), "--workers", "2"]
-    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=_as_from_a_terminal)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not list(out.glob("job-*.json")):
         assert process.poll() is None, process.stderr.read()
         time.sleep(0.01)
+    signals = _signal_state(process.pid)
     os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole process group
     _, stderr = process.communicate(timeout=30)
-    assert process.returncode == 130, stderr
+    assert process.returncode == 130, f"{stderr} (the batch's signal state before Ctrl-C: {signals})"
     assert "interrupted" in stderr
     summary = load_summary(out)
     assert summary["interrupted"] is True

@@ -86,15 +86,19 @@ COMPILING = "compiling kernels, one time (about {seconds} s on 2 cores; cached i
 #: of all (about 50 s in one process); per group, the (module, dispatcher names) whose cache
 #: entries say that it is compiled
 GROUPS = {
-    # the L1 / LINF tangent-plane refinement (with the conic solver it calls), the servo loop
-    "refine": (("graspplan.quality.epsilon.kernels", ("refine",)), ("graspplan.servo.compiled", ("servo_loop",))),
-    # the L1 Newton polish and batch values, the L2 search and polish, the facet enumeration, the
-    # sphere cover of the L1 bracket of four or more contacts
+    # the L1 / LINF tangent-plane refinement (with the conic solver it calls), the servo loop, the
+    # sphere cover of the L1 bracket of four or more contacts (in this group: the two take about
+    # as long, measured in CI)
+    "refine": (
+        ("graspplan.quality.epsilon.kernels", ("refine",)),
+        ("graspplan.servo.compiled", ("servo_loop",)),
+        ("graspplan.quality.epsilon.cover_kernels", ("certify",)),
+    ),
+    # the L1 Newton polish and batch values, the L2 search and polish, the facet enumeration
     "others": (
         ("graspplan.quality.epsilon.kernels", ("polish", "support_values")),
         ("graspplan.quality.epsilon.l2_kernels", ("l2_values", "l2_search", "l2_refine")),
         ("graspplan.quality.epsilon.polygon_kernels", ("enumerate_facets",)),
-        ("graspplan.quality.epsilon.cover_kernels", ("certify",)),
     ),
 }
 
@@ -123,6 +127,23 @@ def _warm_up_grasp(model: str = "pcwf", count: int = 3):
     return ContactSet.uniform(points, points, model, 0.5)
 
 
+def _warm_up_cover(support) -> None:
+    """The sphere cover's kernel on the arrays its bracket passes (``sphere_cover.cover_bracket``),
+    at a level half the support value of one direction: proved at once, without the searches whose
+    kernels the other group compiles."""
+    import numpy as np
+
+    from .epsilon import cover_kernels, sphere_cover
+    from .epsilon.inscribed import pyramid_wrenches
+
+    initial = pyramid_wrenches(support.contacts, 5)
+    points = np.zeros((len(initial) + sphere_cover.COVER_POINTS, 6))
+    points[: len(initial)] = initial
+    rows = np.array([len(B) for B in support.B], dtype=np.int64)
+    value = support.values(np.eye(6)[:1])[0]
+    cover_kernels.certify(points, len(initial), support.a, support.M, rows, 0.5 * float(value), sphere_cover.COVER_BOXES)
+
+
 def compile_group(group: str) -> None:
     """Compile (or load from the cache) the kernels of ``group`` in this process, by small real
     computations through the functions the jobs call, so that each kernel compiles for the
@@ -148,6 +169,7 @@ def compile_group(group: str) -> None:
                       "motion": {"twist": [0.0, 0.0, 0.1, 0.0, 0.0, 0.0], "duration": 0.01}, "gain": 0.5, "time_step": 0.001, "record_every": 1},
         }  # fmt: skip
         run_servo(parse_job(job))
+        _warm_up_cover(SupportFunction(_warm_up_grasp(count=4), Budget.L1))
     elif group == "others":
         search._values(l1, np.ascontiguousarray(search.seed_directions(l1)[:4]))
         value, force = l1.support(direction)
@@ -156,10 +178,6 @@ def compile_group(group: str) -> None:
         from .epsilon.inscribed import inscribed_polytope
 
         inscribed_polytope(grasp, 8, compiled=True)
-        from .epsilon.bracket import bracket
-
-        four = SupportFunction(_warm_up_grasp(count=4), Budget.L1)
-        bracket(four, search.worst_direction(four))
     else:
         raise ValueError(f"no kernel group {group!r}; the groups are {', '.join(GROUPS)}")
 
