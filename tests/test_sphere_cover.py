@@ -180,3 +180,33 @@ def test_an_evaluation_names_the_cover_as_its_bounds_method():
     assert three.details["bounds_method"] == BOUNDS_METHOD
     lower, upper = four.details["bounds"]
     assert lower == pytest.approx(upper * (1 - sphere_cover.COVER_SHARE * WIDTH), rel=1e-14)
+
+
+def test_a_four_finger_job_reports_cover_brackets_that_verify_rechecks(tmp_path):
+    """A g2 job with four PCWF contacts, from the command line: its grasps' brackets are the
+    cover's (0.9e-3 wide, the reported value at the upper end of epsilon_l1's), and `verify`
+    re-checks every certificate and bracket of the file."""
+    import json
+
+    import yaml
+    from typer.testing import CliRunner
+
+    from graspplan.cli.main import app
+
+    job = tmp_path / "four.yaml"
+    job.write_text(yaml.safe_dump({
+        "name": "four-fingers", "object": {"ellipsoid": {"radii": [1.0, 1.5, 2.0]}},
+        "contacts": {"count": 4, "model": "pcwf", "mu": 0.6}, "quality": "max_normal_force",
+        "search": {"starts": 2, "seed": 3, "max_iterations": 30}, "output": {"keep": 2},
+    }))  # fmt: skip
+    out = tmp_path / "four.json"
+    result = CliRunner().invoke(app, ["optimize", str(job), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    grasps = json.loads(out.read_text())["grasps"]
+    assert grasps
+    for grasp in grasps:
+        lower, upper = grasp["bounds"]["epsilon_l1"]
+        assert upper == grasp["metrics"]["epsilon_l1"]
+        assert (upper - lower) / upper == pytest.approx(sphere_cover.COVER_SHARE * WIDTH, rel=1e-6)
+    verified = CliRunner().invoke(app, ["verify", str(out)])
+    assert verified.exit_code == 0, verified.output
