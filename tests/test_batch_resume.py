@@ -220,3 +220,27 @@ def test_ctrl_c_between_writing_a_result_and_recording_it_counts_the_job_done(tm
     written = {name[: -len(".json")] for name in _mtimes(out)}
     assert len(done) == 1 and done == written
     assert {row["name"] for row in load_summary(out)["jobs"] if row["status"] == "done"} == written
+
+
+def test_ctrl_c_while_the_pool_hands_over_a_result_interrupts_the_batch(tmp_path, monkeypatch):
+    """Ctrl-C can land in the batch process while it takes a finished job's result from the pool:
+    the batch is interrupted, and the job is not recorded as a failure of its worker (the pool
+    path caught every exception there as one, the Dask path re-raised Ctrl-C first)."""
+    from concurrent.futures import Future
+
+    files = write_jobs(tmp_path / "jobs", 3)
+    out = tmp_path / "out"
+    real = Future.result
+    calls = []
+
+    def interrupted_once(self, timeout=None):
+        calls.append(1)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+        return real(self, timeout)
+
+    monkeypatch.setattr(Future, "result", interrupted_once)
+    report = run_batch(files, out, Engine(workers=2))
+    assert calls and report.interrupted
+    assert not [row for row in report.rows if row.status == "failed"]
+    assert load_summary(out)["interrupted"] is True

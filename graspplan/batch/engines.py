@@ -105,6 +105,8 @@ def _run_on_pool(tasks: list[Task], workers: int) -> Iterator[tuple[int, TaskRes
                 index, slot = running.pop(future)
                 try:
                     result = future.result()
+                except (KeyboardInterrupt, SystemExit):  # Ctrl-C in this process, not the job's
+                    raise
                 except BrokenProcessPool:
                     result = TaskResult.failure("its worker process died (killed or crashed) while running it")
                     executors[slot].shutdown(wait=False)
