@@ -139,3 +139,15 @@ def closed_grasp(model: str, count: int, seed: int = 0, mu: float = 0.6, torque_
         if worst_direction(SupportFunction(contacts, "l1")).value > 0.02:
             return contacts
     raise AssertionError("no force-closure grasp found")
+
+
+def poor_minimum(support, best, rng, seeds: int = 200, above: float = 1.02):
+    """A local minimum of h more than ``above`` times ``best.value``, refined from random seeds
+    (the first found); the test fails when none of ``seeds`` seeds reaches one."""
+    from graspplan.quality.epsilon import worst_direction as wd
+
+    for seed in rng.normal(size=(seeds, 6)):
+        value, direction, force, steps = wd.refine(support, seed)
+        if value > best.value * above:
+            return wd.WorstDirection(value, direction, force, steps, 0.0)
+    raise AssertionError(f"no second local minimum from {seeds} seeds")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from epsilon_helpers import closed_grasp, gauge_by_program
+from epsilon_helpers import closed_grasp, gauge_by_program, poor_minimum
 
 from graspplan.quality.epsilon import bracket as bracket_module
 from graspplan.quality.epsilon import sphere_cover
@@ -82,13 +82,7 @@ def test_the_recheck_search_recovers_a_missed_minimum(rng):
     the global one, as the full bracket does."""
     support = SupportFunction(closed_grasp("pcwf", 4), "l1")
     best = wd.worst_direction(support)
-    poor = None
-    for seed in rng.normal(size=(200, 6)):
-        value, direction, force, steps = wd.refine(support, seed)
-        if value > best.value * 1.02:
-            poor = wd.WorstDirection(value, direction, force, steps, 0.0)
-            break
-    assert poor is not None, "no second local minimum from 200 seeds"
+    poor = poor_minimum(support, best, rng)
     found = polytope_search(support, poor)
     assert found.value == pytest.approx(best.value, rel=1e-9)
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from epsilon_helpers import closed_grasp
+from epsilon_helpers import closed_grasp, poor_minimum
 
 from graspplan import cones
 from graspplan.quality.epsilon import kernels as compiled
@@ -201,13 +201,7 @@ def test_bracket_search_from_facets_recovers_a_missed_minimum(rng):
 
     support = SupportFunction(closed_grasp("pcwf", 4), "l1")
     best = wd.worst_direction(support)
-    poor = None
-    for seed in rng.normal(size=(200, 6)):
-        value, direction, force, steps = wd.refine(support, seed)
-        if value > best.value * 1.02:
-            poor = wd.WorstDirection(value, direction, force, steps, 0.0)
-            break
-    assert poor is not None, "no second local minimum from 200 seeds"
+    poor = poor_minimum(support, best, rng)
     interval = bracket(support, poor)
     assert interval.upper == pytest.approx(best.value, rel=1e-9)
     assert interval.lower <= interval.upper

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from epsilon_helpers import poor_minimum
 from scipy.optimize import linprog
 
 from graspplan.quality.epsilon import bracket as bracket_module
@@ -118,13 +119,7 @@ def test_the_cover_finds_a_basin_the_search_missed(rng):
     """Handed a local minimum 2 % above the global one, the cover meets directions below its level
     and searches from them: the bracket ends at the global value, still a lower bound."""
     support, best = _benchmark_grasp(7, 4, 0.6, 1)
-    poor = None
-    for seed in rng.normal(size=(400, 6)):
-        value, direction, force, steps = wd.refine(support, seed)
-        if value > best.value * 1.02:
-            poor = wd.WorstDirection(value, direction, force, steps, 0.0)
-            break
-    assert poor is not None, "no second local minimum from 400 seeds"
+    poor = poor_minimum(support, best, rng, seeds=400)
     interval = bracket(support, poor)
     assert interval.upper == pytest.approx(best.value, rel=1e-9)
     assert interval.rounds > 1

@@ -128,20 +128,16 @@ def _warm_up_grasp(model: str = "pcwf", count: int = 3):
 
 
 def _warm_up_cover(support) -> None:
-    """The sphere cover's kernel on the arrays its bracket passes (``sphere_cover.cover_bracket``),
-    at a level half the support value of one direction: proved at once, without the searches whose
+    """The sphere cover's kernel through the call its bracket makes (``sphere_cover.certify``), at
+    a level half the support value of one direction: proved at once, without the searches whose
     kernels the other group compiles."""
     import numpy as np
 
-    from .epsilon import cover_kernels, sphere_cover
+    from .epsilon import sphere_cover
     from .epsilon.inscribed import pyramid_wrenches
 
-    initial = pyramid_wrenches(support.contacts, 5)
-    points = np.zeros((len(initial) + sphere_cover.COVER_POINTS, 6))
-    points[: len(initial)] = initial
-    rows = np.array([len(B) for B in support.B], dtype=np.int64)
     value = support.values(np.eye(6)[:1])[0]
-    cover_kernels.certify(points, len(initial), support.a, support.M, rows, 0.5 * float(value), sphere_cover.COVER_BOXES)
+    sphere_cover.certify(support, pyramid_wrenches(support.contacts, 5), 0.5 * float(value))
 
 
 def compile_group(group: str) -> None:

@@ -17,7 +17,7 @@ benchmarks' baseline), are in :mod:`graspplan.quality.epsilon.inscribed`.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -454,7 +454,7 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             # directions, or a continuum of them): the sphere cover before the last resort
             covered, worst = _covered(support, worst, target)
             if covered is not None:
-                return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds - 1 + covered.rounds, "cover")
+                return replace(covered, rounds=rounds - 1 + covered.rounds)
             covering = False
             upper = worst.value
         if last:  # the uniform pyramids alone: the former method, which no focus or facet moves
@@ -473,7 +473,7 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
             # too wide: its refinements cost more than the sphere cover
             covered, worst = _covered(support, worst, target)
             if covered is not None:
-                return Bracket(covered.lower, covered.upper, covered.worst, covered.points, rounds + covered.rounds, "cover")
+                return replace(covered, rounds=rounds + covered.rounds)
             covering = False
             if worst.value < upper:  # the same stage again, focused at the lower worst direction the cover met
                 upper = worst.value

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .support_function import SupportFunction
-from .worst_direction import WorstDirection, as_worst, refine
+from .worst_direction import WorstDirection, as_worst, kernel_data, refine
 
 
 #: the sphere cover (:mod:`graspplan.quality.epsilon.cover_kernels`) brackets L1 for this many
@@ -32,6 +32,16 @@ def covers(support: SupportFunction) -> bool:
     return COVER and support.compiled
 
 
+def certify(support: SupportFunction, initial: np.ndarray, level: float):
+    """:func:`cover_kernels.certify` of ``h >= level`` from the points ``initial`` of K, with room
+    for ``COVER_POINTS`` more: ``(status, boxes, programs, points, direction)``."""
+    from . import cover_kernels
+
+    points = np.zeros((len(initial) + COVER_POINTS, 6))
+    points[: len(initial)] = initial
+    return cover_kernels.certify(points, len(initial), support.a, support.M, kernel_data(support).rows, level, COVER_BOXES)
+
+
 def cover_bracket(support: SupportFunction, worst: WorstDirection, target: float, first_stage) -> tuple:
     """Prove ``h >= upper (1 - COVER_SHARE target)`` on the whole sphere (L1 with four or more FPC /
     PCWF contacts, or with soft fingers) by branch and bound (:func:`cover_kernels.certify`), from
@@ -44,14 +54,10 @@ def cover_bracket(support: SupportFunction, worst: WorstDirection, target: float
     measures both."""
     from . import cover_kernels
 
-    rows = np.array([len(B) for B in support.B], dtype=np.int64)
     for attempt in range(1, COVER_ATTEMPTS + 1):
         upper = worst.value
         lower = upper * (1.0 - COVER_SHARE * target)
-        initial = first_stage(worst)
-        points = np.zeros((len(initial) + COVER_POINTS, 6))
-        points[: len(initial)] = initial
-        status, _, _, count, direction = cover_kernels.certify(points, len(initial), support.a, support.M, rows, lower, COVER_BOXES)
+        status, _, _, count, direction = certify(support, first_stage(worst), lower)
         if status == cover_kernels.CERTIFIED:
             return (lower, int(count), attempt), worst
         if status == cover_kernels.BUDGET:
