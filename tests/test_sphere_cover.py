@@ -47,6 +47,62 @@ def test_the_box_program_reaches_highs_optimum_and_its_weights_certify_it(rng):
         assert status == 0 and value < optimum + 1.0
 
 
+def test_the_points_below_need_on_the_whole_box_do_not_change_a_proving_program(rng):
+    """``_reaching`` keeps the pieces that reach ``need`` on the box. Where the whole program's
+    optimum (HiGHS) is at least ``need``, the program over the kept pieces has that optimum too;
+    where it is below, the kept pieces' program does not prove the box either. Most pieces are
+    dropped in these programs, so the test is not an empty one."""
+    dropped = proving = 0
+    for _ in range(200):
+        m = int(rng.integers(6, 120))
+        g, B, w = rng.normal(size=m), rng.normal(size=(m, 5)), rng.uniform(0.01, 0.3, 5)
+        optimum = _highs(g, B, w)
+        need = optimum + rng.uniform(-0.5, 0.2)
+        spread = np.abs(B) @ w
+        gk, Bk, index = np.zeros(m), np.zeros((m, 5)), np.zeros(m, dtype=np.int64)
+        kept = cover_kernels._reaching(g, B, spread, m, need, gk, Bk, index)
+        assert list(index[:kept]) == list(np.flatnonzero(g + spread >= need))
+        dropped += m - kept
+        if kept == 0:
+            assert optimum < need
+            continue
+        np.testing.assert_array_equal(gk[:kept], g[index[:kept]])
+        np.testing.assert_array_equal(Bk[:kept], B[index[:kept]])
+        lam = np.zeros(kept)
+        status, value = cover_kernels._box_program(gk[:kept], Bk[:kept], w, need, lam)
+        if optimum >= need:
+            proving += 1
+            assert status == 1 and value == pytest.approx(optimum, abs=1e-9)
+            q = lam @ Bk[:kept]
+            assert lam @ gk[:kept] - np.abs(q) @ w == pytest.approx(optimum, abs=1e-9)
+        else:
+            assert status == 0 or value < need
+    assert proving > 50 and dropped > 200 * 20
+
+
+def test_the_tangent_gap_is_the_largest_gap_on_the_box_and_below_the_quadratic_bound(rng):
+    """``_tangent_gap`` (the most ``|x| - u_c . x`` can be on a box of a face of the cube) against
+    dense sampling of the box (nothing above it, and a vertex attains it), and against the
+    quadratic bound ``|w|^2 / (2 min |x|)`` it replaced (never above)."""
+    for _ in range(100):
+        axis, sign = int(rng.integers(6)), float(rng.choice([-1.0, 1.0]))
+        w = rng.uniform(1e-3, 1.0, 5) * rng.choice([1e-3, 1e-1, 1.0])
+        centre = rng.uniform(-1.0, 1.0, 5) * (1.0 - w)
+        x = np.insert(centre, axis, sign)
+        uc = x / np.linalg.norm(x)
+        gap = cover_kernels._tangent_gap(x, axis, w, uc)
+        samples = centre + rng.uniform(-1.0, 1.0, (4000, 5)) * w
+        corners = centre + np.array(np.meshgrid(*[[-1.0, 1.0]] * 5)).reshape(5, -1).T * w
+        for inside, attained in ((samples, False), (corners, True)):
+            points = np.insert(inside, axis, sign, axis=1)
+            gaps = np.linalg.norm(points, axis=1) - points @ uc
+            assert gaps.max() <= gap * (1 + 1e-12) + 1e-15
+            if attained:
+                assert gaps.max() == pytest.approx(gap, rel=1e-12, abs=1e-15)
+        least = np.sqrt(1.0 + np.sum(np.maximum(np.abs(centre) - w, 0.0) ** 2))
+        assert gap <= np.sum(w * w) / (2.0 * least) * (1 + 1e-12)
+
+
 def test_the_box_program_on_a_degenerate_polytope_program():
     """The programs of real boxes are degenerate (many polygon points through one vertex): the
     optimum and its certificate still agree with HiGHS on boxes around the worst direction."""

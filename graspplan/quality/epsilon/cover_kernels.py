@@ -9,18 +9,22 @@ inscribed polygons' wrenches, and exact support points of K added where they are
 (5 of them), with ``x_c`` its centre on the face and ``u_c = x_c / |x_c|``:
 
 * ``h_P(x) >= L |x|`` on the box proves ``h_P(u) >= L`` on its projection (h_P is 1-homogeneous);
-* ``|x| <= |x_c| + u_c . (x - x_c) + |x - x_c|^2 / (2 m)``, with m the least ``|x|`` on the box
-  (the Hessian of ``|x|`` is at most ``I / |x|``), and ``u_c . x_c = |x_c|``;
+* ``|x| <= u_c . x + t`` on the box, with ``t`` the largest of ``|v| - u_c . v`` over the box's 32
+  vertices v (:func:`_tangent_gap`: the function is convex, so its maximum on the box is at a
+  vertex; t is second order in the box's size);
 * for any weights ``lam`` on the simplex, ``h_P(x) >= (sum_j lam_j p_j) . x``.
 
-So ``min_box (q - L u_c) . x >= L |w|^2 / (2 m)`` with ``q = sum_j lam_j p_j`` proves the box, and the
-left side has a closed form (a linear function's minimum on a box). The best weights are the dual
-of the small linear program ``min_{x in box} max_j (p_j - L u_c) . x`` in 6 variables, which
-:func:`_box_program` solves by the simplex method from a corner of the box. A box that the
-program cannot prove is split in two across its widest side. Where a box's centre shows
-``h_P(u_c)`` clearly below the exact ``h(u_c)``, the exact support points of every contact at
-``u_c`` join P first; where the exact ``h(u_c)`` is below L, L is not a lower bound at all (the
-worst-direction search missed a lower basin) and the search reports that direction.
+So ``min_box (q - L u_c) . x >= L t`` with ``q = sum_j lam_j p_j`` proves the box, and the left side
+has a closed form (a linear function's minimum on a box). The best weights are the dual of the
+small linear program ``min_{x in box} max_j (p_j - L u_c) . x`` in 6 variables, which
+:func:`_box_program` solves by the simplex method from a corner of the box, over the points whose
+functions reach ``L t`` somewhere on the box (the others are never tight where the program's value
+is at least that: its optimum, where it proves the box, is the same). A box that the program
+cannot prove is split in two across its widest side. Where a box's centre shows ``h_P(u_c)``
+clearly below the exact ``h(u_c)``, the exact support points at ``u_c`` of the contacts whose own
+support there is above ``h_P(u_c)`` join P first (the others would not raise it); where the exact
+``h(u_c)`` is below L, L is not a lower bound at all (the worst-direction search missed a lower
+basin) and the search reports that direction.
 
 Every bound is computed from the weights in closed form, whatever the simplex's rounding: the
 simplex only chooses them. A margin of ``ROUNDING`` times the largest point's norm covers the
@@ -48,9 +52,10 @@ NEAR = 1e-3
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _exact(a, M, rows, u, points, count, capacity, add):
-    """Exact ``h(u)`` (L1) from the contacts, and, with ``add``, each contact's slice maximiser at u
-    appended to ``points`` (while there is room). Returns (h, new count)."""
+def _exact(a, M, rows, u, points, count, capacity, add, least):
+    """Exact ``h(u)`` (L1) from the contacts, and, with ``add``, the slice maximiser at u of each
+    contact whose slice support there is above ``least`` appended to ``points`` (while there is
+    room: the others would not raise P's support at u). Returns (h, new count)."""
     best = 0.0
     for i in range(a.shape[0]):
         value = 0.0
@@ -67,7 +72,7 @@ def _exact(a, M, rows, u, points, count, capacity, add):
         norm = np.sqrt(norm)
         value += norm
         best = max(best, value)
-        if add and count < capacity and value > 0.0:
+        if add and count < capacity and value > 0.0 and value > least:
             for c in range(6):
                 total = a[i, c]
                 if norm > 0.0:
@@ -265,6 +270,46 @@ def _box_bound(q, axis, sign, centre, w, L, uc):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _reaching(g, B, spread, count, need, gk, Bk, index):
+    """The points whose functions ``g_j + B_j . d`` reach ``need`` somewhere on the box (``g_j +
+    spread_j >= need``), copied into ``gk``, ``Bk`` (their indices into ``index``); returns their
+    number. The others are never tight where the box program's value is at least ``need``, so
+    the program over these has the same optimum wherever that proves the box."""
+    kept = 0
+    for j in range(count):
+        if g[j] + spread[j] >= need:
+            index[kept] = j
+            gk[kept] = g[j]
+            for i in range(5):
+                Bk[kept, i] = B[j, i]
+            kept += 1
+    return kept
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _tangent_gap(x, axis, w, uc):
+    """``max over the box of |v| - u_c . v``: at a vertex, as the function is convex (the centre
+    ``x``, half-widths ``w`` across the face ``x_axis = +-1``)."""
+    v = np.empty(6)
+    gap = 0.0
+    for corner in range(32):
+        position = 0
+        for c in range(6):
+            if c == axis:
+                v[c] = x[c]
+            else:
+                v[c] = x[c] + (w[position] if (corner >> position) & 1 else -w[position])
+                position += 1
+        length = 0.0
+        along = 0.0
+        for c in range(6):
+            length += v[c] * v[c]
+            along += v[c] * uc[c]
+        gap = max(gap, np.sqrt(length) - along)
+    return gap
+
+
+@numba.njit(cache=True, error_model="numpy")
 def certify(points, count, a, M, rows, L, max_boxes):
     """Prove ``h >= L`` on the sphere (module docstring). ``points`` (capacity, 6) holds P in its
     first ``count`` rows and receives the support points added.
@@ -311,6 +356,10 @@ def certify(points, count, a, M, rows, L, max_boxes):
     g = np.empty(capacity)
     B = np.empty((capacity, 5))
     lam = np.empty(capacity)
+    spread = np.empty(capacity)
+    gk = np.empty(capacity)
+    Bk = np.empty((capacity, 5))
+    index = np.empty(capacity, dtype=np.int64)
     while top > 0:
         top -= 1
         axis, sign = axes[top], signs[top]
@@ -322,26 +371,22 @@ def certify(points, count, a, M, rows, L, max_boxes):
         if boxes > max_boxes:
             return BUDGET, boxes, programs, count, direction
         position = 0
-        least = 1.0
-        half = 0.0
         for c in range(6):
             if c == axis:
                 x[c] = sign
             else:
                 x[c] = centre[position]
-                gap = max(abs(centre[position]) - w[position], 0.0)
-                least += gap * gap
-                half += w[position] * w[position]
                 position += 1
         norm = np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
         for c in range(6):
             uc[c] = x[c] / norm
-        need = L * half / (2.0 * np.sqrt(least)) + margin
+        need = L * _tangent_gap(x, axis, w, uc) + margin
         if had and _box_bound(parent, axis, sign, centre, w, L, uc) >= need:
             continue
         for attempt in range(2):
-            # the points' linear functions on the box: g_j at the centre, B_j across the face
-            best = 0
+            # the points' linear functions on the box: g_j at the centre, B_j across the face, and
+            # their ranges g_j -+ spread_j over the box
+            low = 0
             for j in range(count):
                 value = 0.0
                 position = 0
@@ -352,28 +397,33 @@ def certify(points, count, a, M, rows, L, max_boxes):
                         B[j, position] = coefficient
                         position += 1
                 g[j] = value
-                if value > g[best]:
-                    best = j
-            single = g[best]
-            for i in range(5):
-                single -= abs(B[best, i]) * w[i]
+                total = 0.0
+                for i in range(5):
+                    total += abs(B[j, i]) * w[i]
+                spread[j] = total
+                if value - total > g[low] - spread[low]:
+                    low = j
+            single = g[low] - spread[low]
             proved = single >= need
             if proved:
                 for c in range(6):
-                    q[c] = points[best, c]
+                    q[c] = points[low, c]
                 break
+            kept = _reaching(g, B, spread, count, need, gk, Bk, index)
             programs += 1
-            status, _ = _box_program(g[:count], B[:count], w, need, lam[:count])
+            status = 0
+            if kept > 0:
+                status, _ = _box_program(gk[:kept], Bk[:kept], w, need, lam[:kept])
             if status == 1:
                 for c in range(6):
                     total = 0.0
-                    for j in range(count):
-                        total += lam[j] * points[j, c]
+                    for k in range(kept):
+                        total += lam[k] * points[index[k], c]
                     q[c] = total
                 proved = _box_bound(q, axis, sign, centre, w, L, uc) >= need
             else:
                 for c in range(6):
-                    q[c] = points[best, c]
+                    q[c] = points[low, c]
             if proved or attempt == 1:
                 break
             # not proved: is P the trouble at the centre, or L itself?
@@ -383,7 +433,7 @@ def certify(points, count, a, M, rows, L, max_boxes):
                 for c in range(6):
                     value += points[j, c] * uc[c]
                 h_points = max(h_points, value)
-            h_exact, _ = _exact(a, M, rows, uc, points, count, capacity, False)
+            h_exact, _ = _exact(a, M, rows, uc, points, count, capacity, False, 0.0)
             if h_exact < L:
                 for c in range(6):
                     direction[c] = uc[c]
@@ -392,7 +442,7 @@ def certify(points, count, a, M, rows, L, max_boxes):
             # (elsewhere the box is too wide, and splitting it is what helps)
             if not (h_points < h_exact * (1.0 - ADD_SHARE) and (h_points - L) * norm < 2.0 * need + NEAR * L) or count >= capacity:
                 break
-            _, count = _exact(a, M, rows, uc, points, count, capacity, True)
+            _, count = _exact(a, M, rows, uc, points, count, capacity, True, h_points)
         if proved:
             continue
         widest = 0
