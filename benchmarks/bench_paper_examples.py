@@ -18,7 +18,10 @@ skips it). The trees run alternately, ``--repeat`` times each; the table shows t
   work alone).
 
 The values of the reported grasps are printed beside, so a speed-up that changed a result shows.
-Not part of the test command.
+``fresh: fastest`` is the fastest ``fresh`` run's ``stats.seconds``: on a shared host another
+tenant only ever adds time, so the fastest run is the nearest to an idle core (this machine's
+speed has moved by a factor of two within an hour, and a short pure-Python loop timed beside
+each probe did not follow it, so no calibration is offered). Not part of the test command.
 """
 
 from __future__ import annotations
@@ -105,8 +108,8 @@ def main(argv=None) -> None:
     for tree in trees.values():  # numba's cache of each tree filled outside the timings
         for config in CONFIGS:
             _run(tree, "fresh", config)
-    header = ["example", "tree", "fresh: stats.seconds", "fresh: job CPU s", "fresh: process wall s", "fresh: process CPU s",
-              "in process: 1st s (CPU)", "in process: 2nd s (CPU)", "value"]  # fmt: skip
+    header = ["example", "tree", "fresh: stats.seconds", "fresh: fastest", "fresh: job CPU s", "fresh: process wall s",
+              "fresh: process CPU s", "in process: 1st s (CPU)", "in process: 2nd s (CPU)", "value"]  # fmt: skip
     rows = []
     for config in CONFIGS:
         runs = {name: {"fresh": [], "twice": []} for name in trees}
@@ -116,8 +119,8 @@ def main(argv=None) -> None:
                 runs[name]["twice"].append(_run(tree, "twice", config))
         for name in trees:
             fresh, twice = runs[name]["fresh"], runs[name]["twice"]
-            rows.append([Path(config).stem, name, f"{_median(fresh, 'stats_seconds'):.2f}", f"{_median(fresh, 'job_cpu'):.2f}",
-                         f"{_median(fresh, 'wall'):.2f}", f"{_median(fresh, 'cpu'):.2f}",
+            rows.append([Path(config).stem, name, f"{_median(fresh, 'stats_seconds'):.2f}", f"{min(r['stats_seconds'] for r in fresh):.2f}",
+                         f"{_median(fresh, 'job_cpu'):.2f}", f"{_median(fresh, 'wall'):.2f}", f"{_median(fresh, 'cpu'):.2f}",
                          f"{_median(twice, 'stats_seconds'):.2f} ({_median(twice, 'job_cpu'):.2f})",
                          f"{_median(twice, 'second_seconds'):.2f} ({_median(twice, 'second_cpu'):.2f})", f"{fresh[0]['value']:.12g}"])  # fmt: skip
             print("| " + " | ".join(rows[-1]) + " |", flush=True)
