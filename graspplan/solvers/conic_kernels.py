@@ -386,6 +386,16 @@ def _search_direction(K, E, rows_k, n, equations, kinds, sizes, system, pivots, 
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _unless_almost(status, x, z, almost_x, almost_z, almost_residual, iteration):
+    """How a solve that stops short of its strict residuals ends: ``ALMOST_SOLVED`` with the best
+    iterate kept within ``ALMOST_FEASIBILITY`` and the gap tolerance, where there is one, else
+    ``status`` with the current iterate."""
+    if almost_residual <= ALMOST_FEASIBILITY:
+        return ALMOST_SOLVED, almost_x, almost_z, iteration
+    return status, x, z, iteration
+
+
+@numba.njit(cache=True, error_model="numpy")
 def conic_solve(q, A, b, kinds, sizes, x0, tol):
     """Solve the conic program by a primal-dual interior-point method (Mehrotra
     predictor-corrector, Nesterov-Todd scaling; Vandenberghe, "The CVXOPT linear and quadratic
@@ -531,9 +541,7 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
             for f in range(equations):
                 system[n + e, n + f] = 0.0
         if not _lu(system, pivots):
-            if almost_residual <= ALMOST_FEASIBILITY:
-                return ALMOST_SOLVED, almost_x, almost_z, iteration
-            return NUMERICAL, x, z_out, iteration
+            return _unless_almost(NUMERICAL, x, z_out, almost_x, almost_z, almost_residual, iteration)
         # affine (predictor) direction: r_comp = -lam o lam
         _jordan_product(lam, lam, cone_kinds, cone_sizes, r_comp)
         for r in range(rows_k):
@@ -569,9 +577,7 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
                 break
             alpha *= 0.5
         else:
-            if almost_residual <= ALMOST_FEASIBILITY:
-                return ALMOST_SOLVED, almost_x, almost_z, iteration
-            return NUMERICAL, x, z_out, iteration
+            return _unless_almost(NUMERICAL, x, z_out, almost_x, almost_z, almost_residual, iteration)
         if alpha < STALLED_STEP and almost_residual <= ALMOST_FEASIBILITY:
             return ALMOST_SOLVED, almost_x, almost_z, iteration
         for c in range(n):
@@ -581,6 +587,4 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
         for r in range(rows_k):
             s[r] = work[r]
             z[r] = work2[r]
-    if almost_residual <= ALMOST_FEASIBILITY:
-        return ALMOST_SOLVED, almost_x, almost_z, MAX_IPM
-    return MAX_ITERATIONS, x, z_out, MAX_IPM
+    return _unless_almost(MAX_ITERATIONS, x, z_out, almost_x, almost_z, almost_residual, MAX_IPM)
