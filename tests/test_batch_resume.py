@@ -154,10 +154,31 @@ def test_killed_batch_resumes_without_losing_or_repeating_work(tmp_path):
 
 def _as_from_a_terminal() -> None:
     """The child's Ctrl-C as a shell gives it: SIGINT neither blocked nor ignored. A child inherits
-    both from its parent, here a test worker; in CI the batch sometimes ran all six jobs with
-    Ctrl-C sent, as if it never arrived."""
+    both from its parent, here a test worker. Where the test command runs in the background of a
+    non-interactive shell, bash starts it with SIGINT ignored, Python then leaves it ignored, and
+    every process below inherits that: the batch ran all six jobs with Ctrl-C sent, as if it never
+    arrived (the cause of CI's earlier failures here;
+    :func:`test_a_child_of_a_background_test_run_ignores_ctrl_c_until_it_is_restored`)."""
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def test_a_child_of_a_background_test_run_ignores_ctrl_c_until_it_is_restored():
+    """Why the Ctrl-C test restores SIGINT in its child: a command run with ``&`` by a
+    non-interactive bash starts with SIGINT ignored, a Python started so keeps it ignored (no
+    KeyboardInterrupt), and its children inherit that; ``_as_from_a_terminal`` gives the child
+    Python's usual handler back."""
+    report = "import signal; print(signal.getsignal(signal.SIGINT) is signal.SIG_IGN)"
+    script = f"{sys.executable} -c '{report}' & wait"
+    ignored = subprocess.run(["bash", "-c", script], capture_output=True, text=True, timeout=30)
+    assert ignored.stdout.strip() == "True", ignored.stderr
+
+    def ignoring_then_restored() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # what the background start leaves
+        _as_from_a_terminal()
+
+    child = subprocess.run([sys.executable, "-c", report], capture_output=True, text=True, timeout=30, preexec_fn=ignoring_then_restored)
+    assert child.stdout.strip() == "False", child.stderr
 
 
 def _signal_state(pid: int) -> str:
