@@ -88,6 +88,29 @@ def test_a_group_whose_process_fails_is_named_with_its_last_error_line(monkeypat
     )
 
 
+def test_each_group_is_timed_until_its_own_process_ends(monkeypatch):
+    """The groups' times are their own: a quick group waited for behind a slow one is not given the
+    slow one's time (CI's log showed the same time for both groups before)."""
+    import subprocess
+    import time
+
+    class Process:
+        def __init__(self, command, **kwargs):
+            self.delay = 0.6 if "'slow'" in command[-1] else 0.0
+            self.returncode = 0
+
+        def communicate(self):
+            time.sleep(self.delay)
+            return None, ""
+
+    monkeypatch.setattr(compiling, "GROUPS", {"slow": (), "quick": ()})
+    monkeypatch.setattr(compiling, "group_cached", lambda group: False)
+    monkeypatch.setattr(subprocess, "Popen", Process)
+    seconds = compiling.compile_kernels(processes=2)
+    assert set(seconds) == {"slow", "quick"}
+    assert seconds["quick"] < 0.3 <= seconds["slow"]
+
+
 def test_only_kernel_jobs_compile_ahead_and_only_what_is_cold(monkeypatch):
     calls = []
     monkeypatch.setattr(compiling, "compile_kernels", lambda *args, **kwargs: calls.append(1) or {"refine": 1.0})

@@ -181,8 +181,8 @@ def compile_group(group: str) -> None:
 def compile_kernels(processes: int | None = None) -> dict:
     """Compile every kernel group that numba's cache lacks, the groups in parallel processes (at
     most ``processes``, default: the usable cores): a cold cache then fills in about the time of
-    one group. Returns ``{group: seconds}`` of the groups compiled (an empty dict when every one
-    is cached).
+    one group. Returns ``{group: seconds}`` of the groups compiled, each until its own process
+    ended (an empty dict when every one is cached).
 
     Raises
     ------
@@ -192,6 +192,7 @@ def compile_kernels(processes: int | None = None) -> dict:
     import subprocess
     import sys
     import time
+    from concurrent.futures import ThreadPoolExecutor
 
     from ..multistart import default_workers
 
@@ -209,12 +210,18 @@ def compile_kernels(processes: int | None = None) -> dict:
             for group in cold[first : first + max(1, processes)]
         }
         failed = []
-        for group, process in running.items():  # every process is waited for, failed or not
+
+        def finish(item):  # each group's own time: its process waited for on its own thread
+            group, process = item
             _, errors = process.communicate()
-            if process.returncode != 0:
-                failed.append((group, (errors.strip().splitlines() or ["(no error output)"])[-1]))
-            else:
-                seconds[group] = round(time.perf_counter() - began, 1)
+            return group, process.returncode, errors, round(time.perf_counter() - began, 1)
+
+        with ThreadPoolExecutor(len(running)) as waiting:  # every process is waited for, failed or not
+            for group, code, errors, elapsed in waiting.map(finish, running.items()):
+                if code != 0:
+                    failed.append((group, (errors.strip().splitlines() or ["(no error output)"])[-1]))
+                else:
+                    seconds[group] = elapsed
         if failed:
             raise RuntimeError("; ".join(f"compiling the kernel group {group!r} failed: {last}" for group, last in failed))
     return seconds
