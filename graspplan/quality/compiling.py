@@ -87,8 +87,10 @@ COMPILING = "compiling kernels, one time (about {seconds} s on 2 cores; cached i
 #: entries say that it is compiled
 GROUPS = {
     # the L1 / LINF tangent-plane refinement (with the conic solver it calls), the servo loop, the
-    # sphere cover of the L1 bracket of four or more contacts (in this group: the two take about
-    # as long, measured in CI)
+    # sphere cover of the L1 bracket of four or more contacts. Cold, in parallel on 2 cores (18
+    # December 2026): this group 40 s, the other 33 s; alone, in one process, the refinement takes
+    # 24 s, the servo loop 5, the cover 7, and the other group's polish 6, L2 kernels 10, facet
+    # enumeration 9 (no split of these evens the two groups by more than about 4 s)
     "refine": (
         ("graspplan.quality.epsilon.kernels", ("refine",)),
         ("graspplan.servo.compiled", ("servo_loop",)),
