@@ -70,6 +70,28 @@ def test_every_group_is_cached_after_the_suites_own_compile_ahead():
     assert compiling.compile_kernels() == {}
 
 
+def test_no_kernel_carries_numbas_slice_assignment_message():
+    """An array assigned into an array slice makes numba compile its shape-mismatch message
+    (string formatting: about 8 of the refinement kernel's 25 s of cold compile time), so the
+    kernels copy element by element (``conic_kernels._stack``). The cached object code of every
+    kernel the jobs call (tests/conftest.py compiled or loaded them) has none of that message."""
+    import importlib
+    import os
+
+    files = []
+    for entries in compiling.GROUPS.values():
+        for module, names in entries:
+            for name in names:
+                cache_file = getattr(importlib.import_module(module), name)._cache._cache_file
+                index = cache_file._load_index()
+                assert index, f"{module}.{name} is not cached"
+                files += [os.path.join(cache_file._cache_path, data_name) for data_name in index.values()]
+    for path in files:
+        with open(path, "rb") as handle:
+            assert b"cannot assign slice" not in handle.read(), path
+    assert len(files) >= sum(len(names) for entries in compiling.GROUPS.values() for _, names in entries)
+
+
 def test_an_unknown_group_is_refused():
     with pytest.raises(ValueError, match="no kernel group 'nope'; the groups are refine, others"):
         compiling.compile_group("nope")

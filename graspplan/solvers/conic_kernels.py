@@ -386,6 +386,16 @@ def _search_direction(K, E, rows_k, n, equations, kinds, sizes, system, pivots, 
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _stack(y, z, out):
+    """``out = (y, z)``, element by element: an array slice assignment would compile numba's
+    shape-mismatch message (string formatting, seconds of compile time) into every kernel above."""
+    for e in range(len(y)):
+        out[e] = y[e]
+    for r in range(len(z)):
+        out[len(y) + r] = z[r]
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _unless_almost(status, x, z, almost_x, almost_z, almost_residual, iteration):
     """How a solve that stops short of its strict residuals ends: ``ALMOST_SOLVED`` with the best
     iterate kept within ``ALMOST_FEASIBILITY`` and the gap tolerance, where there is one, else
@@ -518,15 +528,14 @@ def conic_solve(q, A, b, kinds, sizes, x0, tol):
             and dual_residual <= FEASIBILITY * (1.0 + norm_q)
             and primal_residual <= FEASIBILITY * (1.0 + norm_b)
         ):
-            z_out[equations:] = z
-            z_out[:equations] = y
+            _stack(y, z, z_out)
             return SOLVED, x, z_out, iteration
         residual = max(dual_residual / (1.0 + norm_q), primal_residual / (1.0 + norm_b))
         if gap <= tol * abs(primal) + ABSOLUTE_GAP and residual <= ALMOST_FEASIBILITY and residual < almost_residual:
             almost_residual = residual
-            almost_x[:] = x
-            almost_z[equations:] = z
-            almost_z[:equations] = y
+            for c in range(n):
+                almost_x[c] = x[c]
+            _stack(y, z, almost_z)
         mu = gap / degree
         _scaling(s, z, cone_kinds, cone_sizes, inverse_square, lam, w_bar, eta)
         # H = K^T W^-2 K

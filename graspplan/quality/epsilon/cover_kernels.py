@@ -238,7 +238,8 @@ def _basis_inverse(active, B, m, inverse):
         unit[:] = 0.0
         unit[k] = 1.0
         _lu_solve(A, pivots, unit)
-        inverse[:, k] = unit
+        for c in range(6):  # (elementwise: no array slice assignment, see conic_kernels._stack)
+            inverse[c, k] = unit[c]
     return True
 
 
@@ -457,10 +458,12 @@ def certify(points, count, a, M, rows, L, max_boxes):
         for side in (-1.0, 1.0):
             axes[top] = axis
             signs[top] = sign
-            centres[top] = centre
+            for i in range(5):
+                centres[top, i] = centre[i]
+                widths[top, i] = w[i]
             centres[top, widest] = centre[widest] + side * w[widest]
-            widths[top] = w
-            inherited[top] = q
+            for c in range(6):
+                inherited[top, c] = q[c]
             has[top] = True
             top += 1
     return CERTIFIED, boxes, programs, count, direction

@@ -80,7 +80,8 @@ def plane_start(a, M, d, slack_count, x0):
     scale = 0.0
     for i in range(a.shape[0]):
         scale = max(scale, _norm(a[i]))
-    x0[:6] = d
+    for c in range(6):  # (elementwise: no array slice assignment, see conic_kernels._stack)
+        x0[c] = d[c]
     if slack_count == 1:
         best = 0.0
         for value in raw:
@@ -97,7 +98,8 @@ def plane_step(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offse
 
     Returns status, direction (6,), force (n,), newton steps.
     """
-    A[0, :6] = d
+    for c in range(6):
+        A[0, c] = d[c]
     x0 = np.zeros(A.shape[1])
     plane_start(a, M, d, A.shape[1] - 6, x0)
     status, x, z, newton = conic_solve(q, A, b, kinds, sizes, x0, tol)
@@ -149,11 +151,13 @@ def refine(q, A, b, kinds, sizes, a, M, blocks, rows, normal_parts, B, offsets, 
         start_value = h
         if stored == memory:
             for j in range(memory - 1):
-                images[j] = images[j + 1]
-                residuals[j] = residuals[j + 1]
+                for c in range(6):  # (elementwise: no array slice assignment, see conic_kernels._stack)
+                    images[j, c] = images[j + 1, c]
+                    residuals[j, c] = residuals[j + 1, c]
             stored -= 1
-        images[stored] = image
-        residuals[stored] = image - d
+        for c in range(6):
+            images[stored, c] = image[c]
+            residuals[stored, c] = image[c] - d[c]
         stored += 1
         d, h, force = image, image_value, image_force
         have_force = True
@@ -357,7 +361,8 @@ def _polish_structure(a, M, rows, active, apex, d0, h0, forces_lam):
                 apex_rows += rows[i]
     size = 7 + count + apex_rows
     X = np.zeros(size)
-    X[:6] = d0
+    for c in range(6):
+        X[c] = d0[c]
     X[6] = h0
     position = 0
     for i in range(k):
