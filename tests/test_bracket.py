@@ -302,8 +302,7 @@ def test_qhull_retries_with_a_searched_initial_simplex_where_its_defaults_fail(m
     from graspplan.quality.epsilon import inscribed
 
     support, worst = _benchmark_grasp(31, 7, 0.6, 8)
-    edges, levels = bracket_module.FOCUS_STAGES[0]
-    points = pyramid_wrenches(support.contacts, edges, focus=bracket_module._tangential_forces(support, worst.force), levels=levels)
+    points = bracket_module.first_stage_wrenches(support, worst)
     with pytest.raises(QhullError):
         ConvexHull(points)
     radius, hull = inscribed.inradius(points)

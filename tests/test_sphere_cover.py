@@ -15,7 +15,6 @@ from graspplan.quality.epsilon import sphere_cover
 from graspplan.quality.epsilon import cover_kernels
 from graspplan.quality.epsilon import worst_direction as wd
 from graspplan.quality.epsilon.bracket import WIDTH, bracket
-from graspplan.quality.epsilon.inscribed import pyramid_wrenches
 from graspplan.quality.epsilon.support_function import SupportFunction
 from test_bracket import _benchmark_grasp, _dense_sphere_minimum
 
@@ -107,8 +106,7 @@ def test_the_box_program_on_a_degenerate_polytope_program():
     """The programs of real boxes are degenerate (many polygon points through one vertex): the
     optimum and its certificate still agree with HiGHS on boxes around the worst direction."""
     support, worst = _benchmark_grasp(11, 4, 0.6, 4)
-    edges, levels = bracket_module.FOCUS_STAGES[0]
-    P = pyramid_wrenches(support.contacts, edges, focus=bracket_module._tangential_forces(support, worst.force), levels=levels)
+    P = bracket_module.first_stage_wrenches(support, worst)
     L = worst.value * (1 - 0.9 * WIDTH)
     d = worst.direction
     axis = int(np.argmax(np.abs(d)))
@@ -153,14 +151,10 @@ def test_the_cover_refuses_a_level_above_the_radius():
     region (STALLED), from which the local search goes below the level; at the bracket's own
     level it proves it."""
     support, worst = _benchmark_grasp(7, 5, 0.6, 2)
-    rows = np.array([len(B) for B in support.B], dtype=np.int64)
-    edges, levels = bracket_module.FOCUS_STAGES[0]
-    initial = pyramid_wrenches(support.contacts, edges, focus=bracket_module._tangential_forces(support, worst.force), levels=levels)
+    initial = bracket_module.first_stage_wrenches(support, worst)
 
     def certify(level):
-        points = np.zeros((len(initial) + 400, 6))
-        points[: len(initial)] = initial
-        return cover_kernels.certify(points, len(initial), support.a, support.M, rows, level, 20000)
+        return sphere_cover.certify(support, initial, level)
 
     level = worst.value * (1 + 1e-4)
     status, boxes, programs, count, direction = certify(level)

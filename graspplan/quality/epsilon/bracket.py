@@ -17,7 +17,7 @@ benchmarks' baseline), are in :mod:`graspplan.quality.epsilon.inscribed`.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -85,7 +85,7 @@ def bracket(
         return Bracket(0.0, 0.0, worst, 0, 0)
     if support.budget is Budget.L1 and all(m.behaviour.l1_pyramid for m in support.contacts.models):
         return _focused_bracket(support, worst, tolerance, pyramid_edges)
-    if support.budget is Budget.L1 and sphere_cover.covers(support) and upper > ROUNDING * float(np.max(np.linalg.norm(support.a, axis=1))):
+    if support.budget is Budget.L1 and sphere_cover.covers(support) and not _at_rounding(support, upper):
         # soft fingers' L1 (their slices are ellipses: the same exact support points): 3-10 times
         # faster than the placed support points (docs/quality.md)
         covered, worst = _covered(support, worst, max(WIDTH, tolerance))
@@ -344,6 +344,15 @@ WIDTH = 1e-3
 ROUNDING = 1e-12
 
 
+def _at_rounding(support: SupportFunction, upper: float) -> bool:
+    """Whether ``upper`` (at least r) is at most ``ROUNDING`` times the largest ``|a_i|``: every
+    polytope's lower end is its inradius (at most r <= upper) less ROUNDING times its largest
+    point, which is at least ``|a_i|`` (the mean of a polygon's uniform edges, which every stage
+    has), so no polytope can certify more than 0 (r at rounding level: a grasp on the boundary of
+    force closure). The focused stages and the soft fingers' cover are skipped there alike."""
+    return upper <= ROUNDING * float(np.max(np.linalg.norm(support.a, axis=1)))
+
+
 def _certified(radius: float, points: np.ndarray) -> float:
     """The certified lower end from an inner polytope's inradius: less ``ROUNDING`` times its
     largest point's norm."""
@@ -426,11 +435,7 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
     seeded search missed, which is what a wide bracket most often means; the polygons are then
     refocused there); a bracket already within ``WIDTH`` is certified as it stands."""
     upper = worst.value
-    if upper <= ROUNDING * float(np.max(np.linalg.norm(support.a, axis=1))):
-        # every polytope's lower end is its inradius (at most r <= upper) less ROUNDING times its
-        # largest point, which is at least |a_i| (the mean of a polygon's uniform edges, which
-        # every stage has): no polytope can certify more than 0 (r at rounding level: a grasp on
-        # the boundary of force closure)
+    if _at_rounding(support, upper):
         return Bracket(0.0, upper, worst, 0, 0)
     target = max(WIDTH, tolerance)
     covering = sphere_cover.covers(support)  # until the cover has been tried (once: where it gave up, it would again)
@@ -452,9 +457,9 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
         if last and covering:
             # the focused stages are still wider than the target (several nearly tied worst
             # directions, or a continuum of them): the sphere cover before the last resort
-            covered, worst = _covered(support, worst, target)
+            covered, worst = _covered(support, worst, target, rounds - 1)
             if covered is not None:
-                return replace(covered, rounds=rounds - 1 + covered.rounds)
+                return covered
             covering = False
             upper = worst.value
         if last:  # the uniform pyramids alone: the former method, which no focus or facet moves
@@ -471,9 +476,9 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
         if covering and not isinstance(hull, Facets):
             # Qhull's polytope (three contacts whose enumeration declined, or none at all), still
             # too wide: its refinements cost more than the sphere cover
-            covered, worst = _covered(support, worst, target)
+            covered, worst = _covered(support, worst, target, rounds)
             if covered is not None:
-                return replace(covered, rounds=rounds + covered.rounds)
+                return covered
             covering = False
             if worst.value < upper:  # the same stage again, focused at the lower worst direction the cover met
                 upper = worst.value
@@ -506,19 +511,21 @@ def _focused_bracket(support: SupportFunction, worst: WorstDirection, tolerance:
     return Bracket(min(lower, upper), upper, worst, points, rounds)
 
 
-def _covered(support: SupportFunction, worst: WorstDirection, target: float):
-    """:func:`sphere_cover.cover_bracket` from the first focused stage's polygon wrenches
-    (:data:`FOCUS_STAGES`): ``(Bracket or None, worst)``."""
-    edges, levels = FOCUS_STAGES[0]
-
-    def first_stage(worst: WorstDirection) -> np.ndarray:
-        return pyramid_wrenches(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels)
-
-    proved, worst = sphere_cover.cover_bracket(support, worst, target, first_stage)
+def _covered(support: SupportFunction, worst: WorstDirection, target: float, rounds: int = 0):
+    """:func:`sphere_cover.cover_bracket` from :func:`first_stage_wrenches`: ``(Bracket or None,
+    worst)``, the bracket's rounds the cover's attempts after ``rounds`` stages before it."""
+    proved, worst = sphere_cover.cover_bracket(support, worst, target, lambda worst: first_stage_wrenches(support, worst))
     if proved is None:
         return None, worst
     lower, points, attempts = proved
-    return Bracket(lower, worst.value, worst, points, attempts, "cover"), worst
+    return Bracket(lower, worst.value, worst, points, rounds + attempts, "cover"), worst
+
+
+def first_stage_wrenches(support: SupportFunction, worst: WorstDirection) -> np.ndarray:
+    """The wrenches of the first focused stage's polygons (:data:`FOCUS_STAGES`), focused at
+    ``worst``'s force: the points of K the sphere cover starts from."""
+    edges, levels = FOCUS_STAGES[0]
+    return pyramid_wrenches(support.contacts, edges, focus=_tangential_forces(support, worst.force), levels=levels)
 
 
 def polytope_search(support: SupportFunction, worst: WorstDirection) -> WorstDirection:
