@@ -195,15 +195,16 @@ def compile_notice(job: Job) -> str | None:
 def compile_ahead(job: Job) -> dict:
     """Before ``job`` runs: compile the worst-direction kernels it would compile on first use, in
     parallel processes (:func:`graspplan.quality.compiling.compile_kernels`), so that a cold cache
-    fills in about the time of the longer of two groups instead of their sum; the job then loads
-    them from the cache. Returns ``{group: seconds}``, or an empty dict where there is nothing to
-    gain: the job runs none of these kernels (servo jobs compile their loop alone, about 10 s),
-    they are cached, or one core is usable."""
+    fills in about the time of the longer of two groups instead of their sum, and each group is
+    built into a module that later processes load without numba (:mod:`graspplan.native`); the
+    job then loads them. Returns ``{group: seconds}``, or an empty dict where there is nothing to
+    do: the job runs none of these kernels (servo jobs compile their loop alone, about 10 s), or
+    they are cached and built. Where one core is usable the groups compile one after the other:
+    no faster than the job's own compile, but the modules are built for every later process."""
     if job.servo is not None:
         return {}
-    from .multistart import default_workers
     from .quality.compiling import compile_kernels, kernels_cached, uses_kernels
 
-    if not uses_kernels(job.quality) or kernels_cached() or default_workers() < 2:
+    if not uses_kernels(job.quality) or kernels_cached():
         return {}
     return compile_kernels()

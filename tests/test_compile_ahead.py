@@ -4,6 +4,7 @@ what the jobs run, a failure names its group, and the command line says so and g
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -54,7 +55,9 @@ def test_the_jobs_run_on_the_signatures_the_warm_up_compiles():
     jobs pass: the jobs add no signature of their own (one they added would compile on first use
     after a compile ahead, the time it was meant to save)."""
     configs = [str(ROOT / "configs" / name) for name in ("example1_max_transfer.yaml", "example2_max_normal_force.yaml")]
-    done = subprocess.run([sys.executable, "-c", PROBE, *configs], capture_output=True, text=True, timeout=600, cwd=ROOT)
+    # numba's dispatchers only (the modules built ahead are built from these signatures)
+    env = dict(os.environ, GRASPPLAN_NATIVE="0")
+    done = subprocess.run([sys.executable, "-c", PROBE, *configs], capture_output=True, text=True, timeout=600, cwd=ROOT, env=env)
     assert done.returncode == 0, done.stderr[-2000:]
     found = json.loads(done.stdout.strip().splitlines()[-1])
     assert found["warm"], "the warm-up loaded no kernel"
@@ -142,11 +145,13 @@ def test_only_kernel_jobs_compile_ahead_and_only_what_is_cold(monkeypatch):
     assert compile_ahead(load_job(ROOT / "configs" / "example5_symmetric.yaml")) == {}  # g3: no kernels
     assert compile_ahead(load_job(ROOT / "configs" / "servo_two_fingers.yaml")) == {}  # its own loop, 10 s
     monkeypatch.setattr("graspplan.multistart.default_workers", lambda: 1)
-    assert compile_ahead(load_job(ROOT / "configs" / "example2_max_normal_force.yaml")) == {}  # one core: no gain
+    # one core: the groups one after the other, no faster than the job's own compile, but the
+    # modules that later processes load without numba are built (graspplan.native)
+    assert compile_ahead(load_job(ROOT / "configs" / "example2_max_normal_force.yaml")) == {"refine": 1.0}
     monkeypatch.setattr("graspplan.multistart.default_workers", lambda: 2)
     monkeypatch.setattr(compiling, "kernels_cached", lambda *args, **kwargs: True)
     assert compile_ahead(load_job(ROOT / "configs" / "example2_max_normal_force.yaml")) == {}
-    assert len(calls) == 1
+    assert len(calls) == 2
 
 
 def test_a_failed_compile_ahead_is_one_note_and_the_job_runs(tmp_path, monkeypatch):

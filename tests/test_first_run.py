@@ -57,7 +57,8 @@ def test_the_main_job_compiles_nothing_and_says_nothing():
 def test_a_job_without_kernels_never_imports_numba():
     """The epsilon metrics of a reported grasp, bracket included, on the reference path (what a g3
     or fc_margin job computes) load no numba: its import and first use cost about a second of a
-    fresh process (docs/speed.md); a compiled support function does load it."""
+    fresh process (docs/speed.md); a compiled support function does load it where the kernels
+    are not built ahead (``GRASPPLAN_NATIVE=0``; tests/test_native.py: where they are, it does not)."""
     code = (
         "import sys, numpy as np\n"
         "from graspplan.analysis import analyse\n"
@@ -72,7 +73,7 @@ def test_a_job_without_kernels_never_imports_numba():
         "SupportFunction(ContactSet.uniform(u, u, 'pcwf', 0.5), Budget.L2).values(np.eye(6))\n"
         "assert 'numba' in sys.modules\n"
     )
-    subprocess.run([sys.executable, "-c", code], check=True)
+    subprocess.run([sys.executable, "-c", code], check=True, env=dict(os.environ, GRASPPLAN_NATIVE="0"))
 
 
 def test_a_cold_cache_is_announced_once_on_stderr(tmp_path, monkeypatch):

@@ -49,8 +49,17 @@ def _dispatcher_cached(dispatcher) -> bool:
 
 def kernels_cached(module=None, names=ENTRY_POINTS) -> bool:
     """Whether the kernels ``names`` of ``module`` (default: the worst-direction kernels) load
-    from numba's cache rather than compile. Cheap: it reads the cache indexes, compiles nothing."""
+    from numba's cache rather than compile. Cheap: it reads the cache indexes, compiles nothing.
+    The default also needs the groups' modules built ahead (:mod:`graspplan.native`), where
+    those are on and their build has not failed; where they are all built, that is the answer."""
     if module is None:
+        from .. import native
+
+        states = [native.state(group) for group in native.ENTRY_POINTS]
+        if "missing" in states:
+            return False  # the compile ahead builds them (from numba's cache, where that is warm)
+        if all(state == "built" for state in states):
+            return True  # and numba is not imported to say so
         from ..solvers import conic_kernels
         from .epsilon import kernels as module
 
@@ -106,11 +115,23 @@ GROUPS = {
 
 
 def group_cached(group: str) -> bool:
-    """Whether every kernel of ``group`` (a key of :data:`GROUPS`) loads from numba's cache."""
+    """Whether every kernel of ``group`` (a key of :data:`GROUPS`) loads without compiling: from
+    the group's module built ahead (:mod:`graspplan.native`) and, for the kernels it does not hold
+    (the servo loop), from numba's cache; from numba's cache alone where the modules are off or
+    their build failed. A module not built yet makes the group cold: the compile ahead builds it."""
     import importlib
 
+    from .. import native
+
+    state = native.state(group) if group in native.ENTRY_POINTS else "off"
+    if state == "missing":
+        return False
+    built = {name for _, name in native.ENTRY_POINTS.get(group, ())} if state == "built" else set()
     return all(
-        _dispatcher_cached(getattr(importlib.import_module(module), name)) for module, names in GROUPS[group] for name in names
+        _dispatcher_cached(getattr(importlib.import_module(module), name))
+        for module, names in GROUPS[group]
+        for name in names
+        if name not in built
     )
 
 
@@ -145,7 +166,21 @@ def _warm_up_cover(support) -> None:
 def compile_group(group: str) -> None:
     """Compile (or load from the cache) the kernels of ``group`` in this process, by small real
     computations through the functions the jobs call, so that each kernel compiles for the
-    argument types the jobs pass. What the computations return is dropped."""
+    argument types the jobs pass (what the computations return is dropped); then build the
+    group's module ahead of time from them (:func:`graspplan.native.build`), where it is not
+    built. The computations run on numba's dispatchers, never on a module built before."""
+    from .. import native
+
+    if group not in GROUPS:
+        raise ValueError(f"no kernel group {group!r}; the groups are {', '.join(GROUPS)}")
+    with native.numba_only():
+        _warm_up(group)
+    if native.state(group) == "missing":
+        native.build(group)  # from the kernels just compiled or loaded; a failure leaves its marker
+
+
+def _warm_up(group: str) -> None:
+    """:func:`compile_group`'s computations."""
     import numpy as np
 
     from .epsilon import worst_direction as search
@@ -176,8 +211,6 @@ def compile_group(group: str) -> None:
         from .epsilon.inscribed import inscribed_polytope
 
         inscribed_polytope(grasp, 8, compiled=True)
-    else:
-        raise ValueError(f"no kernel group {group!r}; the groups are {', '.join(GROUPS)}")
 
 
 def compile_kernels(processes: int | None = None) -> dict:

@@ -33,11 +33,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..kernel_codes import ALMOST_SOLVED, MAX_ITERATIONS, NUMERICAL, SOLVED
 from .conic_form import NONNEG, SOC, ZERO
 
 __all__ = ["ZERO", "NONNEG", "SOC", "SOLVED", "ALMOST_SOLVED", "MAX_ITERATIONS", "NUMERICAL", "conic_solve"]
 
-SOLVED, MAX_ITERATIONS, NUMERICAL, ALMOST_SOLVED = 0, 1, 2, 3
 MAX_IPM = 60
 STEP_SHARE = 0.99  # share of the step to the cone boundary taken
 FEASIBILITY = 1e-8  # relative primal and dual residuals accepted

@@ -36,9 +36,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ...kernel_codes import BUDGET, CERTIFIED, LOWER, STALLED
 from ...solvers.conic_kernels import _lu, _lu_solve
 
-CERTIFIED, LOWER, BUDGET, STALLED = 0, 1, 2, 3
 #: relative margin (of the largest point's norm) for the rounding of the closed-form bounds
 ROUNDING = 1e-11
 #: simplex pivots per box at most (a box whose program has not finished is split)

@@ -20,13 +20,13 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ...kernel_codes import L1, LINF  # budget codes (``Budget`` members in support_function.py)
 from ...solvers.conic_form import NONNEG, SOC, ZERO
 from ...solvers.conic_kernels import ALMOST_SOLVED, MAX_ITERATIONS, NUMERICAL, SOLVED, _dot, _lu, _lu_solve, _norm, conic_solve
 
 __all__ = ["ZERO", "NONNEG", "SOC", "SOLVED", "MAX_ITERATIONS", "NUMERICAL", "L1", "LINF", "raw_values", "support_value",
            "support_values", "plane_start", "plane_step", "refine", "polish"]
 
-L1, LINF = 1, 3  # budget codes (``Budget`` members in support_function.py)
 
 
 # -- the tangent-plane iteration for L1 / LINF ---------------------------------------------------

@@ -33,13 +33,14 @@ import numba
 import numpy as np
 
 from ...contact_models import L2_FRICTION, L2_FRICTIONLESS
+from ...kernel_codes import L2_FAILED as FAILED
+from ...kernel_codes import L2_SOLVED as SOLVED
 from ...solvers.conic_kernels import _lu, _lu_solve
 
 #: model codes of the compiled projection, from the contact models (``l2_kernel_code``; a model
 #: without one, SFCE, projects in numpy)
 FPC_CODE, PCWF_CODE = L2_FRICTIONLESS, L2_FRICTION
 
-SOLVED, FAILED = 0, 2
 ARMIJO = 1e-4
 BACKTRACKS = 40
 PLANE_NEWTON = 60  # semismooth Newton iterations of one tangent-plane step at most

@@ -204,11 +204,12 @@ def polygon_facets(centres, axes, angles, compiled: bool = False) -> tuple[np.nd
     if through_origin is None:
         return points, None
     if compiled:
-        from . import polygon_kernels  # numba: only a compiled support function loads it
+        from ... import native  # numba, where the kernels are not built ahead: only a compiled support function loads it
+        from ...kernel_codes import ENUMERATED
 
         starts = np.cumsum([0] + [len(p) for p in polygons]).astype(np.int64)
-        found, status = polygon_kernels.enumerate_facets(np.ascontiguousarray(points), starts, ON_PLANE, SINGULAR)
-        if status != polygon_kernels.ENUMERATED:
+        found, status = native.kernel("enumerate_facets")(np.ascontiguousarray(points), starts, ON_PLANE, SINGULAR)
+        if status != ENUMERATED:
             return points, None
         equations = np.vstack([found, through_origin])
         return points, (Facets(equations) if len(equations) else None)

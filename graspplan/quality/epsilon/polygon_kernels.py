@@ -33,9 +33,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ...kernel_codes import ENUMERATED, FALLBACK  # status codes of enumerate_facets
+
 __all__ = ["enumerate_facets", "FALLBACK", "ENUMERATED"]
 
-ENUMERATED, FALLBACK = 0, 1  # status codes of enumerate_facets
 #: from this many vertices on, a candidate's extremes are climbed to (:func:`_keep`); below, every
 #: vertex is scanned (:func:`_scan`), which is faster there (the two break even at 84-96 vertices;
 #: the climb takes 0.73 of the scan's time at 144, benchmarks/bench_enumeration.py)

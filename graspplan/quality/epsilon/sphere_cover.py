@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ... import native
+from ...kernel_codes import BUDGET, CERTIFIED
 from .support_function import SupportFunction
 from .worst_direction import WorstDirection, as_worst, kernel_data, refine
 
@@ -35,11 +37,9 @@ def covers(support: SupportFunction) -> bool:
 def certify(support: SupportFunction, initial: np.ndarray, level: float):
     """:func:`cover_kernels.certify` of ``h >= level`` from the points ``initial`` of K, with room
     for ``COVER_POINTS`` more: ``(status, boxes, programs, points, direction)``."""
-    from . import cover_kernels
-
     points = np.zeros((len(initial) + COVER_POINTS, 6))
     points[: len(initial)] = initial
-    return cover_kernels.certify(points, len(initial), support.a, support.M, kernel_data(support).rows, level, COVER_BOXES)
+    return native.kernel("certify")(points, len(initial), support.a, support.M, kernel_data(support).rows, level, COVER_BOXES)
 
 
 def cover_bracket(support: SupportFunction, worst: WorstDirection, target: float, first_stage) -> tuple:
@@ -52,15 +52,13 @@ def cover_bracket(support: SupportFunction, worst: WorstDirection, target: float
     the lowest worst direction it met; None where it gives up (the box budget, or nothing lower
     found), and Qhull's polytopes then bracket as before. benchmarks/bench_bracket_qhull.py
     measures both."""
-    from . import cover_kernels
-
     for attempt in range(1, COVER_ATTEMPTS + 1):
         upper = worst.value
         lower = upper * (1.0 - COVER_SHARE * target)
         status, _, _, count, direction = certify(support, first_stage(worst), lower)
-        if status == cover_kernels.CERTIFIED:
+        if status == CERTIFIED:
             return (lower, int(count), attempt), worst
-        if status == cover_kernels.BUDGET:
+        if status == BUDGET:
             return None, worst
         value, found, force, steps = refine(support, direction)
         if not value < upper * (1.0 - 1e-12):

@@ -150,9 +150,9 @@ class SupportFunction:
         D = np.atleast_2d(D)
         if self.budget is Budget.L2:
             if self.l2_kernel_arguments is not None:
-                from . import l2_kernels  # numba: only a compiled support function loads it
+                from ... import native  # numba, where the kernels are not built ahead: only a compiled support function loads it
 
-                return l2_kernels.l2_values(*self.l2_kernel_arguments, np.ascontiguousarray(D, dtype=float))
+                return native.kernel("l2_values")(*self.l2_kernel_arguments, np.ascontiguousarray(D, dtype=float))
             return np.linalg.norm(project(self.contacts, D @ self.G), axis=1)
         sigma = np.maximum(self.raw(D)[0], 0.0)
         return sigma.max(axis=1) if self.budget is Budget.L1 else sigma.sum(axis=1)

@@ -37,6 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ... import native
+from ...kernel_codes import L1, L2_SOLVED, LINF, SOLVED
 from .support_function import Budget, SupportFunction
 from .tangent_plane import PlaneData, _length, plane_data, tangent_plane_step
 
@@ -238,9 +240,7 @@ def kernel_data(support: SupportFunction) -> KernelData:
             m, c = support.B[i].shape
             B[i, :m, :c] = support.B[i]
             rows[i] = m
-        from . import kernels  # numba: imported by the compiled path only (g3 and metrics never load it)
-
-        budget = kernels.L1 if support.budget is Budget.L1 else kernels.LINF
+        budget = L1 if support.budget is Budget.L1 else LINF
         offsets = np.asarray(support.contacts.offsets, dtype=np.int64)
         plane = plane_data(support)
         head = (plane.q, plane.A, plane.b, plane.kinds, plane.sizes, support.a, support.M, plane.blocks, rows, normal_parts, B, offsets, budget)
@@ -275,10 +275,8 @@ def _compiled_path(support: SupportFunction):
 def _refine_l2(support: SupportFunction, d0: np.ndarray, max_steps: int):
     """The compiled L2 tangent-plane iteration (:func:`l2_kernels.l2_search`); None where it
     failed. Returns (value, direction, force, steps), the force exact (closed form)."""
-    from . import l2_kernels
-
-    status, value, direction, force, steps = l2_kernels.l2_search(*support.l2_kernel_arguments, np.asarray(d0, dtype=float), max_steps)
-    if status != l2_kernels.SOLVED:
+    status, value, direction, force, steps = native.kernel("l2_search")(*support.l2_kernel_arguments, np.asarray(d0, dtype=float), max_steps)
+    if status != L2_SOLVED:
         return None
     return float(value), direction, force, int(steps)
 
@@ -286,10 +284,8 @@ def _refine_l2(support: SupportFunction, d0: np.ndarray, max_steps: int):
 def _l2_newton(support: SupportFunction, value, direction, force, steps):
     """L2: Newton's method on the sphere (:func:`l2_kernels.l2_refine`) from a compiled
     refinement, to rounding; None where it fails or ends above the refinement's value."""
-    from . import l2_kernels
-
-    status, h, d, x, more = l2_kernels.l2_refine(*support.l2_kernel_arguments, direction, L2_NEWTON_STEPS)
-    if status != l2_kernels.SOLVED or not 0 < h <= value:
+    status, h, d, x, more = native.kernel("l2_refine")(*support.l2_kernel_arguments, direction, L2_NEWTON_STEPS)
+    if status != L2_SOLVED or not 0 < h <= value:
         return None
     return float(h), d, x, steps + int(more)
 
@@ -302,11 +298,9 @@ def _refine_compiled(support: SupportFunction, d0: np.ndarray, max_steps: int):
     """The compiled tangent-plane iteration; None where it failed (then the caller uses the
     reference path). Returns (value, direction, force, steps) like :func:`refine_reference`,
     the force being the last step's approximate dual (see :func:`refine`)."""
-    from . import kernels
-
     head = kernel_data(support).head
-    status, value, direction, force, steps = kernels.refine(*head, np.asarray(d0, dtype=float), max_steps, 1e-10, 3, COMPILED_GAP)
-    if status != kernels.SOLVED:
+    status, value, direction, force, steps = native.kernel("refine")(*head, np.asarray(d0, dtype=float), max_steps, 1e-10, 3, COMPILED_GAP)
+    if status != SOLVED:
         return None
     return float(value), direction, force, int(steps)
 
@@ -316,13 +310,11 @@ def _newton_polish(support: SupportFunction, value, direction, force, steps):
     rounding and the exact maximising force; None where the polish fails its checks."""
     if support.budget is not Budget.L1 or value <= 0:
         return None
-    from . import kernels
-
     data = kernel_data(support)
     offsets = data.offsets
     k = support.contacts.count
     lam = np.array([force[offsets[i] : offsets[i + 1]] @ data.normal_parts[i, : offsets[i + 1] - offsets[i]] for i in range(k)])
-    code, d, h, lam, u = kernels.polish(support.a, support.M, data.rows, direction, np.maximum(lam, 0.0))
+    code, d, h, lam, u = native.kernel("polish")(support.a, support.M, data.rows, direction, np.maximum(lam, 0.0))
     if code != 1 or not h <= value * (1.0 + 1e-9):
         return None
     x = np.zeros(offsets[-1])
@@ -368,9 +360,7 @@ def refine(support: SupportFunction, d0: np.ndarray, max_steps: int = 20, polish
 
 def _values(support: SupportFunction, directions: np.ndarray) -> np.ndarray:
     if support.budget is not Budget.L2 and _compiled_path(support) is not None:  # (L2: support.values is compiled)
-        from . import kernels
-
-        return kernels.support_values(support.a, support.M, np.ascontiguousarray(directions), kernel_data(support).budget)
+        return native.kernel("support_values")(support.a, support.M, np.ascontiguousarray(directions), kernel_data(support).budget)
     return support.values(directions)
 
 
