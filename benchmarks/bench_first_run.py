@@ -13,10 +13,14 @@ the warm runs. Side by side in the same run:
 - paper Example 2 (``max_normal_force``): its flows run the compiled worst-direction search, so
   its cold run pays the one-time compile that its warm runs do not;
 - the servo job (``configs/servo_three_fingers.yaml``, ``graspplan servo``): the compiled time loop;
-- Example 2 again, the process pinned to one core: the job then compiles its kernels itself, one
-  after the other, as every job did before the compile ahead (``graspplan.jobs.compile_ahead``
-  compiles the two kernel groups in parallel processes where two cores are usable). Example 2 is
-  one start in one process, so the pin changes nothing else: the baseline in the same run.
+- Example 2 again, the process pinned to one core: the compile ahead then runs its two kernel
+  groups one after the other (where two cores are usable, ``graspplan.jobs.compile_ahead`` runs
+  them in parallel processes; before the kernels were built ahead, ``graspplan.native``, a
+  one-core job compiled them itself as it first called them). Example 2 is one start in one
+  process, so the pin changes nothing else: the baseline in the same run.
+
+A cold run's compile ahead includes building the modules that later processes load without
+numba (``graspplan.native``); a warm run loads those.
 """
 
 from __future__ import annotations

@@ -14,8 +14,11 @@ skips it). The trees run alternately, ``--repeat`` times each; the table shows t
   machine the better guide to an idle core: one process, one thread), the process's wall time and
   its CPU time (interpreter start, imports, job and writing: moving cost into imports shows here).
 - ``twice``: ``run_job`` called twice in one process: the first call's ``stats.seconds`` (numba's
-  cached kernels loaded and type-resolved, modules imported on first use) and the second's (the
-  work alone).
+  cached kernels loaded and type-resolved, modules imported on first use; with the kernels built
+  ahead, graspplan.native, no numba at all) and the second's (the work alone).
+
+Before the timings each tree runs its compile ahead (``compile_kernels``, as the command line does
+on a cold cache) and each example once.
 
 The values of the reported grasps are printed beside, so a speed-up that changed a result shows.
 ``fresh: fastest`` is the fastest ``fresh`` run's ``stats.seconds``: on a shared host another
@@ -44,6 +47,10 @@ CONFIGS = ("configs/example1_max_transfer.yaml", "configs/example2_max_normal_fo
 
 # -- the probe (runs inside the tree under test) -------------------------------------------------
 def _probe(mode: str, config: str) -> dict:
+    if mode == "compile":  # what the command line does before a job on a cold cache
+        from graspplan.quality.compiling import compile_kernels
+
+        return {"compiled": compile_kernels()}
     began = time.perf_counter()
     from graspplan.jobs import compile_notice, kind_of, runner_for
     from graspplan.result import to_json, write_atomic
@@ -105,7 +112,8 @@ def main(argv=None) -> None:
 
     trees = trees_under_test(args.baseline)
     load = " / ".join(f"{v:.1f}" for v in os.getloadavg())
-    for tree in trees.values():  # numba's cache of each tree filled outside the timings
+    for tree in trees.values():  # each tree's compile ahead (numba's cache, and the modules built
+        _run(tree, "compile", CONFIGS[0])  # ahead where the tree has them) and a first run outside the timings
         for config in CONFIGS:
             _run(tree, "fresh", config)
     header = ["example", "tree", "fresh: stats.seconds", "fresh: fastest", "fresh: job CPU s", "fresh: process wall s",

@@ -26,8 +26,9 @@ ran, and a job gives the same numbers on its first run and on every later one.
   (``$XDG_CACHE_HOME/graspplan/native`` or ``~/.cache/graspplan/native``).
 - **Off.** ``GRASPPLAN_NATIVE=0`` neither builds nor loads them; so does a numba without
   ``numba.pycc`` (deprecated there since 0.57, a replacement announced). A build that fails (no C
-  compiler) leaves a marker with its error, so later runs do not try again for the same key and
-  run numba's cache.
+  compiler) leaves a marker with its error (``<module>.failed``), so later runs do not try again for
+  the same key and run numba's cache; deleting the marker (after installing a compiler, say) lets
+  the next compile ahead try again.
 
 ``numba.pycc`` compiles with the generic CPU of the machine's architecture unless told; the
 modules are built for the host (``target_cpu``), as numba's JIT compiles, since they are built
@@ -228,8 +229,7 @@ def _load(group: str):
             spec = importlib.util.spec_from_file_location(name, module_path)
             module = importlib.util.module_from_spec(spec)
             spec.loader.exec_module(module)
-            found = {entry: Native(getattr(module, entry), manifest["kernels"][entry], *_WHERE[entry][:1], entry)
-                     for entry in manifest["kernels"]}  # fmt: skip
+            found = {entry: Native(getattr(module, entry), specs, _WHERE[entry][0], entry) for entry, specs in manifest["kernels"].items()}
             if set(found) != {name for _, name in ENTRY_POINTS[group]}:
                 found = None
         except (OSError, ImportError, ValueError, KeyError, TypeError, AttributeError):
@@ -282,8 +282,8 @@ def build(group: str) -> Path | None:
     module_path, manifest_path, failed = paths(group)
     digest_name = module_name(group)
     where = module_path.parent
-    where.mkdir(parents=True, exist_ok=True)
     try:
+        where.mkdir(parents=True, exist_ok=True)
         import warnings
 
         with warnings.catch_warnings():

@@ -8,7 +8,9 @@ are 2-3 times (L2: 10 times) faster per search but take about 50 s of CPU to com
 command line compiles them ahead, in two groups in parallel processes: about 30 s on 2 cores; see
 :func:`compile_kernels`): numba caches them on disk (beside the package, in ``__pycache__``;
 where that folder is not writable, in the per-user cache directory, ``$XDG_CACHE_HOME/numba`` or
-``~/.cache/numba``; or in ``$NUMBA_CACHE_DIR`` when that is set).
+``~/.cache/numba``; or in ``$NUMBA_CACHE_DIR`` when that is set). The compile ahead also builds
+the worst-direction kernels into extension modules that later processes load without numba
+(:mod:`graspplan.native`; the same results to the bit).
 
 A job runs the kernels when its quality function is one that has them (the epsilons, g1 and
 g2: their flows evaluate the worst direction hundreds of times); every other job (the simplified
