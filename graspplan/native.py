@@ -169,25 +169,29 @@ class Native:
         self.specs = [tuple(spec) for spec in specs]
         self.module = module
         self.name = name
-        self._numpy = importlib.import_module("numpy")
+        np = importlib.import_module("numpy")
+        self._ndarray, self._int64, self._float64 = np.ndarray, np.int64, np.float64
+        # the dtype objects themselves: a dtype's ``name`` costs about 4.5 us per look (a call of
+        # ``refine`` has 19 arguments), and it does not tell byte orders apart
+        self._checks = [(spec[0], np.dtype(spec[1]), spec[2], spec[3]) if spec[0] == "array" else (spec[0], None, 0, False) for spec in self.specs]
 
     def matches(self, args) -> bool:
-        if len(args) != len(self.specs):
+        """Whether ``args`` are exactly the types built for (about 0.25 us per argument)."""
+        if len(args) != len(self._checks):
             return False
-        np = self._numpy
-        for value, spec in zip(args, self.specs):
-            kind = spec[0]
+        ndarray, int64, float64 = self._ndarray, self._int64, self._float64
+        for value, (kind, dtype, ndim, readonly) in zip(args, self._checks):
             if kind == "array":
-                if type(value) is not np.ndarray or value.dtype.name != spec[1] or value.ndim != spec[2]:
+                if type(value) is not ndarray or value.ndim != ndim or value.dtype != dtype:
                     return False
                 flags = value.flags
-                if not (flags.c_contiguous and flags.aligned and (spec[3] or flags.writeable)):
+                if not (flags.c_contiguous and flags.aligned and (readonly or flags.writeable)):
                     return False
             elif kind == "int64":
-                if type(value) is not int and type(value) is not np.int64:
+                if type(value) is not int and type(value) is not int64:
                     return False
             elif kind == "float64":
-                if type(value) is not float and type(value) is not np.float64:
+                if type(value) is not float and type(value) is not float64:
                     return False
             else:
                 return False

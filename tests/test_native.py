@@ -131,6 +131,7 @@ def test_a_call_on_other_types_goes_to_numbas_dispatcher(fresh):
     others = [
         (a, M, np.asfortranarray(D), 1),  # Fortran order
         (a, M, D.astype(np.float32), 1),  # another dtype
+        (a, M, D.astype(">f8"), 1),  # another byte order (its dtype's name is float64 too)
         (a, M, D[:, :6:1][::2], 1),  # a strided view
         (a, M, D, 1.0),  # a float for an int
         (a, M, D, True),  # a bool for an int
@@ -140,7 +141,7 @@ def test_a_call_on_other_types_goes_to_numbas_dispatcher(fresh):
     ]
     for args in others:
         assert not function.matches(args)
-    for args in others[:3] + [(a, M, readonly, 1)]:
+    for args in others[:4] + [(a, M, readonly, 1)]:
         got = function(*args)  # the dispatcher compiles what it needs
         expected = exact if args[2].shape == D.shape else exact[::2]
         assert np.allclose(got, expected, rtol=1e-6, atol=0)
