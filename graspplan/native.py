@@ -236,8 +236,8 @@ def _load(group: str):
             found = {entry: Native(getattr(module, entry), specs, _WHERE[entry][0], entry) for entry, specs in manifest["kernels"].items()}
             if set(found) != {name for _, name in ENTRY_POINTS[group]}:
                 found = None
-        except (OSError, ImportError, ValueError, KeyError, TypeError, AttributeError):
-            found = None
+        except (OSError, ImportError, ValueError, KeyError, IndexError, TypeError, AttributeError):
+            found = None  # a damaged module or manifest: numba's dispatchers
     _LOADED[group] = found
     return found
 

@@ -213,6 +213,24 @@ def test_a_missing_or_damaged_module_falls_back_to_numba(fresh, monkeypatch, tmp
     assert not native.loaded("l2_values")  # the damaged file is not loaded: numba's dispatcher
 
 
+def test_a_manifest_with_garbage_types_is_not_loaded(fresh, monkeypatch, tmp_path):
+    """The package's own module, copied, with a manifest whose argument types are garbage: numba's
+    dispatchers (no crash); with its true manifest the same copy loads."""
+    _require_built()
+    module, real_manifest, _ = native.paths("others")
+    monkeypatch.setattr(native, "folder", lambda: tmp_path)
+    copy, manifest, _ = native.paths("others")
+    shutil.copy(module, copy)
+    names = [name for _, name in native.ENTRY_POINTS["others"]]
+    manifest.write_text(json.dumps({"module": native.module_name("others"), "kernels": {name: [[]] for name in names}}))
+    assert native.state("others") == "built"
+    assert not fresh.loaded("l2_values")
+    shutil.copy(real_manifest, manifest)
+    monkeypatch.setattr(native, "_KERNELS", {})
+    monkeypatch.setattr(native, "_LOADED", {})
+    assert native.loaded("l2_values")
+
+
 def test_a_changed_source_is_a_new_module_name(monkeypatch, tmp_path):
     """The key covers every source the kernels are compiled from (a stale module is never loaded)."""
     package = tmp_path / "graspplan"

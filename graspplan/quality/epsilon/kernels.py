@@ -28,7 +28,6 @@ __all__ = ["ZERO", "NONNEG", "SOC", "SOLVED", "MAX_ITERATIONS", "NUMERICAL", "L1
            "support_values", "plane_start", "plane_step", "refine", "polish"]
 
 
-
 # -- the tangent-plane iteration for L1 / LINF ---------------------------------------------------
 @numba.njit(cache=True, error_model="numpy")
 def raw_values(a, M, d):
