@@ -69,6 +69,11 @@ ENTRY_POINTS = {
 #: each kernel's module and group, by name (the names are unique)
 _WHERE = {name: (module, group) for group, entries in ENTRY_POINTS.items() for module, name in entries}
 
+
+def dispatcher(name: str):
+    """numba's dispatcher of the kernel ``name`` (importing its module imports numba)."""
+    return getattr(importlib.import_module(_WHERE[name][0]), name)
+
 _PACKAGE = Path(__file__).resolve().parent
 #: the files whose code the kernels are compiled from (the kernels, the conic solver they call,
 #: the codes and constants they read as globals); their bytes key the modules
@@ -101,9 +106,21 @@ def enabled() -> bool:
     return (Path(spec.origin).parent / "pycc" / "__init__.py").is_file()
 
 
+_KEYS: dict = {}
+
+
 def key() -> str:
     """A hex digest of what a module is built from: the :data:`SOURCES`' bytes, the versions of
-    numba and numpy, Python's, the machine and the manifest's format."""
+    numba and numpy, Python's, the machine and the manifest's format. Computed once per state of
+    the sources (their sizes and time stamps: every look at a module's state asks for it)."""
+    stamps = tuple((name, (stat := (_PACKAGE / name).stat()).st_size, stat.st_mtime_ns) for name in SOURCES)
+    known = _KEYS.get((_PACKAGE, stamps))
+    if known is None:
+        known = _KEYS[(_PACKAGE, stamps)] = _digest()
+    return known
+
+
+def _digest() -> str:
     digest = hashlib.sha256()
     for name in SOURCES:
         digest.update(name.encode())
@@ -164,10 +181,9 @@ class Native:
     readonly one also takes a writeable array) or ``["int64"]`` / ``["float64"]`` (exactly a
     Python or numpy scalar of that type, as numba would type it)."""
 
-    def __init__(self, function, specs, module: str, name: str):
+    def __init__(self, function, specs, name: str):
         self.function = function
         self.specs = [tuple(spec) for spec in specs]
-        self.module = module
         self.name = name
         np = importlib.import_module("numpy")
         self._ndarray, self._int64, self._float64 = np.ndarray, np.int64, np.float64
@@ -200,7 +216,7 @@ class Native:
     def __call__(self, *args):
         if self.matches(args):
             return self.function(*args)
-        return getattr(importlib.import_module(self.module), self.name)(*args)
+        return dispatcher(self.name)(*args)
 
 
 _KERNELS: dict = {}
@@ -233,7 +249,7 @@ def _load(group: str):
             spec = importlib.util.spec_from_file_location(name, module_path)
             module = importlib.util.module_from_spec(spec)
             spec.loader.exec_module(module)
-            found = {entry: Native(getattr(module, entry), specs, _WHERE[entry][0], entry) for entry, specs in manifest["kernels"].items()}
+            found = {entry: Native(getattr(module, entry), specs, entry) for entry, specs in manifest["kernels"].items()}
             if set(found) != {name for _, name in ENTRY_POINTS[group]}:
                 found = None
         except (OSError, ImportError, ValueError, KeyError, IndexError, TypeError, AttributeError):
@@ -247,12 +263,11 @@ def kernel(name: str):
     group's module is built for the current sources, else numba's dispatcher (which imports
     numba). Resolved once per process."""
     if _NUMBA_ONLY:
-        return getattr(importlib.import_module(_WHERE[name][0]), name)
+        return dispatcher(name)
     found = _KERNELS.get(name)
     if found is None:
-        module, group = _WHERE[name]
-        built = _load(group)
-        found = built[name] if built is not None else getattr(importlib.import_module(module), name)
+        built = _load(_WHERE[name][1])
+        found = built[name] if built is not None else dispatcher(name)
         _KERNELS[name] = found
     return found
 
@@ -298,17 +313,17 @@ def build(group: str) -> Path | None:
         cc = CC(digest_name)
         cc.verbose = False
         cc.target_cpu = "host"
-        for module, name in ENTRY_POINTS[group]:
-            dispatcher = getattr(importlib.import_module(module), name)
-            if len(dispatcher.signatures) != 1:
-                raise RuntimeError(f"{name} has {len(dispatcher.signatures)} compiled signatures, not the warm-up's one")
-            arguments = dispatcher.signatures[0]
-            signature = dispatcher.overloads[arguments].signature
+        for _, name in ENTRY_POINTS[group]:
+            compiled = dispatcher(name)
+            if len(compiled.signatures) != 1:
+                raise RuntimeError(f"{name} has {len(compiled.signatures)} compiled signatures, not the warm-up's one")
+            arguments = compiled.signatures[0]
+            signature = compiled.overloads[arguments].signature
             kernels[name] = [_spec(argument) for argument in arguments]
             # a wrapper that calls the dispatcher: the kernel compiles with its own options
             # (error_model="numpy"), which numba.pycc's export would not pass on
             names = ", ".join(f"a{i}" for i in range(len(arguments)))
-            scope = {"kernel": dispatcher}
+            scope = {"kernel": compiled}
             exec(f"def {name}({names}):\n    return kernel({names})\n", scope)
             cc.export(name, signature.return_type(*arguments))(scope[name])
         with tempfile.TemporaryDirectory(dir=where, prefix=f".{digest_name}-") as private:

@@ -23,10 +23,6 @@ from __future__ import annotations
 
 from . import base
 
-#: the kernels a search with the compiled path calls first (their callees come with them)
-ENTRY_POINTS = ("refine", "polish", "support_values")
-
-
 def uses_kernels(quality_name: str) -> bool:
     """Whether a job whose search optimises ``quality_name`` runs the compiled kernels."""
     base._load()
@@ -49,7 +45,7 @@ def _dispatcher_cached(dispatcher) -> bool:
         return False
 
 
-def kernels_cached(module=None, names=ENTRY_POINTS) -> bool:
+def kernels_cached(module=None, names=()) -> bool:
     """Whether the kernels ``names`` of ``module`` (default: the worst-direction kernels) load
     from numba's cache rather than compile. Cheap: it reads the cache indexes, compiles nothing.
     The default also needs the groups' modules built ahead (:mod:`graspplan.native`), where
@@ -63,18 +59,12 @@ def kernels_cached(module=None, names=ENTRY_POINTS) -> bool:
         if all(state == "built" for state in states):
             return True  # and numba is not imported to say so
         from ..solvers import conic_kernels
-        from .epsilon import kernels as module
 
-        from .epsilon import cover_kernels, l2_kernels, polygon_kernels
-
-        # the worst-direction kernels call the conic solver, cached in its own module's folder;
-        # the L1 bracket of three point contacts enumerates its facets on its own kernel, that of
-        # four or more covers the sphere on its own, and the L2 searches (g1, epsilon_l2) run on
-        # theirs
-        others = (conic_kernels.conic_solve, polygon_kernels.enumerate_facets, l2_kernels.l2_values, l2_kernels.l2_search, l2_kernels.l2_refine,
-                  cover_kernels.certify)  # fmt: skip
-        if not all(_dispatcher_cached(dispatcher) for dispatcher in others):
-            return False
+        # the worst-direction kernels (those the modules hold: the L1 / LINF search, the L2 one,
+        # the three-contact facet enumeration, the sphere cover), and the conic solver they call,
+        # cached in its own module's folder
+        dispatchers = [conic_kernels.conic_solve, *(native.dispatcher(name) for entries in native.ENTRY_POINTS.values() for _, name in entries)]
+        return all(_dispatcher_cached(compiled) for compiled in dispatchers)
     return all(_dispatcher_cached(getattr(module, name)) for name in names)
 
 
